@@ -1,0 +1,113 @@
+#!/usr/bin/env python3
+"""Poiseuille flow at Re = 1000 between two no-slip walls, periodic in x (SPEC §3).
+
+The analytical steady profile u(y) = 4 U_max y (H - y) / H^2 is the initial condition;
+after t_end the horizontal velocity of every fluid particle is compared with it.
+"""
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from taichi_sph import io, simulation  # noqa: E402
+from taichi_sph.config import ConfigError, SolverConfig  # noqa: E402
+from taichi_sph.kernel import SUPPORT_FACTOR  # noqa: E402
+from taichi_sph.particles import FLUID, WALL  # noqa: E402
+
+
+class Poiseuille:
+    name = "poiseuille"
+    description = __doc__.strip().splitlines()[0]
+    defaults = {"dp": 0.02, "t_end": 1.0, "c0": 10.0, "snapshot_every": 0.1}
+    height = 1.0        # H [m]
+    length = 0.4        # periodic length [m]
+    u_max = 1.0         # [m/s]
+    reynolds = 1000.0
+    rho0 = 1000.0
+
+    @property
+    def nu(self):
+        return self.u_max * self.height / self.reynolds
+
+    def exact_u(self, y):
+        return 4.0 * self.u_max * y * (self.height - y) / self.height ** 2
+
+    def add_arguments(self, parser):
+        parser.add_argument("--beta-stats", action="store_true",
+                            help="write min/max/mean beta over each particle's pairs (beta_profile.csv)")
+
+    def check(self, args):
+        ny = self.height / args.dp
+        nx = self.length / args.dp
+        if ny < 10:
+            raise ConfigError(f"--dp {args.dp:g} is too coarse: fewer than 10 particles across the "
+                              f"channel (H = {self.height:g} m); use dp <= {self.height / 10:g}")
+        if ny > 4000:
+            raise ConfigError(f"--dp {args.dp:g} is absurdly fine for this scene ({ny:.0f} rows)")
+        if abs(ny - round(ny)) > 1e-6 * ny or abs(nx - round(nx)) > 1e-6 * nx:
+            raise ConfigError(f"--dp {args.dp:g} must divide H = {self.height:g} m and the periodic "
+                              f"length {self.length:g} m (e.g. 0.04, 0.02, 0.01, 0.005)")
+        support = SUPPORT_FACTOR * args.h_factor * args.dp
+        if self.length < 2 * support:
+            raise ConfigError(f"--dp {args.dp:g}: the periodic length {self.length:g} m must hold two "
+                              f"kernel supports ({2 * support:g} m)")
+
+    def build(self, args):
+        dp = args.dp
+        nx, ny = int(round(self.length / dp)), int(round(self.height / dp))
+        layers = int(math.ceil(SUPPORT_FACTOR * args.h_factor - 1e-9))  # walls one support thick
+        xs = (np.arange(nx) + 0.5) * dp
+        yf = (np.arange(ny) + 0.5) * dp
+        yw = np.concatenate([-(np.arange(layers) + 0.5) * dp, self.height + (np.arange(layers) + 0.5) * dp])
+        fx, fy = [a.ravel() for a in np.meshgrid(xs, yf)]
+        wx, wy = [a.ravel() for a in np.meshgrid(xs, yw)]
+        x = np.column_stack([np.concatenate([fx, wx]), np.concatenate([fy, wy])])
+        v = np.zeros_like(x)
+        v[: len(fx), 0] = self.exact_u(fy)
+        kind = np.concatenate([np.full(len(fx), FLUID), np.full(len(wx), WALL)])
+        rho = np.full(len(x), self.rho0)
+        margin = (layers + 0.5) * dp
+        cfg = SolverConfig(
+            dp=dp, c0=args.c0, rho0=self.rho0, h_factor=args.h_factor, beta=args.beta, eta=args.eta,
+            muscl=args.muscl, nu=self.nu, body_force=(8.0 * self.nu * self.u_max / self.height ** 2, 0.0),
+            periodic_x=True, cfl=args.cfl, domain_lo=(0.0, -margin), domain_hi=(self.length, self.height + margin),
+            collect_beta_stats=args.beta_stats)
+        return cfg, x, v, rho, kind
+
+    def picture(self, args):
+        return {"field": "velocity_error", "label": "(u - u_exact) / U_max", "vrange": (-0.01, 0.01),
+                "extent": (0.0, self.length, 0.0, self.height), "radius": 0.5 * args.dp, "width": 320}
+
+    def picture_values(self, solver, data):
+        return (data["velocity"][:, 0] - self.exact_u(data["position"][:, 1])) / self.u_max
+
+    def summarize(self, solver, data):
+        fluid = data["kind"] == FLUID
+        y = data["position"][fluid, 1]
+        u = data["velocity"][fluid, 0]
+        y, u, u_exact, err = simulation.relative_error_profile(y, u, self.exact_u(y), self.u_max)
+        out = solver.out_dir
+        io.write_csv(os.path.join(out, "error_profile.csv"), ["y", "u", "u_exact", "rel_error"],
+                     [y, u, u_exact, err])
+        result = {"l2_error": float(np.sqrt(np.mean(err ** 2))), "linf_error": float(np.max(np.abs(err))),
+                  "nu": self.nu, "reynolds": self.reynolds}
+        if solver.cfg.collect_beta_stats:
+            stats = solver.beta_statistics()
+            yb = data["position"][fluid, 1]
+            order = np.argsort(yb, kind="stable")
+            io.write_csv(os.path.join(out, "beta_profile.csv"), ["y", "beta_min", "beta_max", "beta_mean", "pairs"],
+                         [yb[order]] + [stats[k][fluid][order] for k in ("min", "max", "mean", "count")])
+        return result
+
+    def report(self, summary):
+        return (f"poiseuille dp={summary['dp']:g} beta={summary['beta']} muscl={summary['muscl']}: "
+                f"L2 = {summary['l2_error']:.4e}, Linf = {summary['linf_error']:.4e}, "
+                f"{summary['steps']} steps, {summary['wall_seconds']:.1f} s wall, "
+                f"{summary['particle_steps_per_second']:.3g} particle-steps/s")
+
+
+if __name__ == "__main__":
+    sys.exit(simulation.run(Poiseuille()))

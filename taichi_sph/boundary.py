@@ -1,0 +1,28 @@
+"""Solid walls: fixed dummy particles with the generalized wall condition of
+Adami, Hu & Adams (2012), SPEC §2. The wall states enter the Riemann problem."""
+import taichi as ti
+
+
+@ti.func
+def wall_pressure(sum_pw, sum_rho_r_w, sum_w, body_force, wall_acc):
+    """p_w = (sum_f p_f W_wf + (g - a_w) . sum_f rho_f r_wf W_wf) / sum_f W_wf, r_wf = r_w - r_f.
+    A wall particle that sees no fluid gets p_w = 0."""
+    p_w = 0.0
+    if sum_w > 0.0:
+        p_w = (sum_pw + (body_force - wall_acc).dot(sum_rho_r_w)) / sum_w
+    return p_w
+
+
+@ti.func
+def wall_velocity_noslip(sum_vw, sum_w, v_wall):
+    """No-slip: v_w = 2 v_wall - sum_f v_f W_wf / sum_f W_wf (the fluid velocity mirrored)."""
+    v_w = v_wall
+    if sum_w > 0.0:
+        v_w = 2.0 * v_wall - sum_vw / sum_w
+    return v_w
+
+
+@ti.func
+def wall_density(p_w, rho0, c0):
+    """Inverse of the linear EOS p = c0^2 (rho - rho0)."""
+    return rho0 + p_w / (c0 * c0)

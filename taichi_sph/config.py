@@ -1,0 +1,59 @@
+"""Run parameters of the solver, validated once, before Taichi is touched."""
+import math
+from dataclasses import asdict, dataclass, field
+
+from .riemann import BETA_KINDS
+
+
+class ConfigError(ValueError):
+    """Bad input: reported as one line and a non-zero exit by the scene scripts."""
+
+
+@dataclass
+class SolverConfig:
+    dp: float                      # particle spacing [m]
+    c0: float                      # artificial sound speed [m/s]
+    domain_lo: tuple               # corners of the region particles may occupy [m]
+    domain_hi: tuple
+    rho0: float = 1000.0           # reference density [kg/m^3]
+    h_factor: float = 2.0          # h = h_factor * dp (the paper: 2)
+    beta: str = "new"              # c0 | zhang | new
+    eta: float = 3.0               # zhang's coefficient (eq. 5)
+    muscl: bool = False
+    nu: float = 0.0                # kinematic viscosity [m^2/s]; 0 = inviscid
+    body_force: tuple = (0.0, 0.0)  # [m/s^2]
+    wall_velocity: tuple = (0.0, 0.0)
+    periodic_x: bool = False
+    cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
+    density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
+    collect_beta_stats: bool = False
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def h(self):
+        return self.h_factor * self.dp
+
+    @property
+    def mass(self):
+        return self.rho0 * self.dp * self.dp
+
+    def validate(self):
+        def positive(name, value):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        positive("dp", self.dp)
+        positive("c0", self.c0)
+        positive("rho0", self.rho0)
+        positive("h_factor", self.h_factor)
+        positive("cfl", self.cfl)
+        positive("density_band", self.density_band)
+        if self.beta not in BETA_KINDS:
+            raise ConfigError(f"unknown beta {self.beta!r}; choose one of {', '.join(BETA_KINDS)}")
+        if not (math.isfinite(self.eta) and self.eta >= 0):
+            raise ConfigError(f"eta must be a non-negative number, got {self.eta!r}")
+        if not (math.isfinite(self.nu) and self.nu >= 0):
+            raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
+        return self
+
+    def as_dict(self):
+        return asdict(self)

@@ -1,0 +1,120 @@
+"""Run output: HDF5 snapshots with an XDMF sidecar, and atomic JSON/CSV writes.
+
+Each snapshot is written with the file opened, written and closed again, with Ctrl-C
+held back until the file is closed, so `particles.h5` is readable after any stop.
+"""
+import contextlib
+import json
+import os
+import signal
+import threading
+
+import h5py
+import numpy as np
+
+SNAPSHOT_FIELDS = ("position", "velocity", "density", "pressure", "kind", "id")
+
+
+@contextlib.contextmanager
+def interrupts_deferred():
+    """Holds SIGINT back for the duration of the block, then re-delivers it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = signal.signal(signal.SIGINT, lambda s, f: received.append(s))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if received:
+            raise KeyboardInterrupt
+
+
+def write_text_atomic(path, text):
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def write_json_atomic(path, obj):
+    write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+def write_csv(path, header, columns):
+    data = np.column_stack([np.asarray(c, dtype=float) for c in columns])
+    with contextlib.ExitStack():
+        tmp = f"{path}.tmp{os.getpid()}"
+        np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+        os.replace(tmp, path)
+
+
+class SnapshotWriter:
+    """Appends snapshots to `particles.h5` as /snapshots/NNNNNN groups."""
+
+    def __init__(self, out_dir, attrs=None, name="particles"):
+        self.h5_path = os.path.join(out_dir, f"{name}.h5")
+        self.xdmf_path = os.path.join(out_dir, f"{name}.xmf")
+        self.entries = []  # (index, time, n)
+        with interrupts_deferred(), h5py.File(self.h5_path, "w") as f:
+            f.create_group("snapshots")
+            for k, v in (attrs or {}).items():
+                f.attrs[k] = v if not isinstance(v, (dict, list, tuple)) else json.dumps(v)
+        self._write_xdmf()
+
+    def write(self, time, step, data):
+        index = len(self.entries)
+        order = np.argsort(data["id"], kind="stable")  # stored in particle-id order
+        with interrupts_deferred():
+            with h5py.File(self.h5_path, "a") as f:
+                g = f["snapshots"].create_group(f"{index:06d}")
+                g.attrs["time"] = float(time)
+                g.attrs["step"] = int(step)
+                for key in SNAPSHOT_FIELDS:
+                    g.create_dataset(key, data=np.asarray(data[key])[order])
+                f.flush()
+            self.entries.append((index, float(time), len(order)))
+            self._write_xdmf()
+        return index
+
+    def _write_xdmf(self):
+        base = os.path.basename(self.h5_path)
+        grids = []
+        for index, t, n in self.entries:
+            path = f"{base}:/snapshots/{index:06d}"
+            attrs = "".join(
+                f'<Attribute Name="{name}" AttributeType="{kind}" Center="Node">'
+                f'<DataItem Dimensions="{n}{dims}" NumberType="{nt}" Precision="{prec}" Format="HDF">'
+                f'{path}/{name}</DataItem></Attribute>\n'
+                for name, kind, dims, nt, prec in (
+                    ("velocity", "Vector", " 2", "Float", 8), ("density", "Scalar", "", "Float", 8),
+                    ("pressure", "Scalar", "", "Float", 8), ("kind", "Scalar", "", "Int", 4),
+                    ("id", "Scalar", "", "Int", 4)))
+            grids.append(
+                f'<Grid Name="t{index}" GridType="Uniform"><Time Value="{t:.9g}"/>\n'
+                f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>\n'
+                f'<Geometry GeometryType="XY"><DataItem Dimensions="{n} 2" NumberType="Float" '
+                f'Precision="8" Format="HDF">{path}/position</DataItem></Geometry>\n{attrs}</Grid>\n')
+        text = ('<?xml version="1.0"?>\n<Xdmf Version="3.0"><Domain>\n'
+                '<Grid Name="particles" GridType="Collection" CollectionType="Temporal">\n'
+                + "".join(grids) + "</Grid></Domain></Xdmf>\n")
+        write_text_atomic(self.xdmf_path, text)
+
+
+def read_snapshots(path):
+    """[(time, {field: array}), ...] in time order, with h5py alone."""
+    out = []
+    with h5py.File(path, "r") as f:
+        for name in sorted(f["snapshots"].keys()):
+            g = f["snapshots"][name]
+            out.append((float(g.attrs["time"]), {k: g[k][()] for k in g.keys()}))
+    return out

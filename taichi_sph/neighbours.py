@@ -1,0 +1,181 @@
+"""Cell-linked list by counting sort, with optional periodic wrapping in x.
+
+Pipeline of `CellGrid.bin()` (all in Taichi kernels):
+  1. count: each particle finds its cell and takes a rank there with an atomic add;
+  2. prefix sum of the counts into `cell_start` (blocked scan: parallel over blocks,
+     serial only over the few block totals, so it runs on every backend, CPU included);
+  3. scatter: order[cell_start[c] + rank] = particle;
+  4. stable pass: each cell's slice of `order` is sorted by particle index, so the order,
+     and every sum over neighbours, is the same from run to run (SPEC §2a).
+The caller then permutes its particle data by `order` so that a cell's particles are
+contiguous: cells (cx-1..cx+1) of one row are then one contiguous index range.
+
+Nothing is ever truncated: there is no per-cell capacity. A particle outside the grid is
+counted in `outside` (and placed in the nearest cell so no memory is touched out of
+bounds); the caller must treat outside > 0 as an error.
+"""
+import math
+
+import taichi as ti
+
+SCAN_BLOCK = 256  # cells per block of the prefix sum
+
+
+@ti.data_oriented
+class CellGrid:
+    def __init__(self, positions, lo, hi, support, periodic_x=False):
+        """positions: the particles' Vector field; lo, hi: corners of the region covered;
+        support: kernel support radius (cells are at least this wide)."""
+        self.x = positions
+        self.n = positions.shape[0]
+        self.lo = (float(lo[0]), float(lo[1]))
+        self.size = (float(hi[0] - lo[0]), float(hi[1] - lo[1]))
+        self.support = float(support)
+        self.periodic_x = bool(periodic_x)
+        if self.size[0] <= 0 or self.size[1] <= 0:
+            raise ValueError("neighbour grid: empty region")
+        if self.periodic_x and self.size[0] < 2.0 * support:
+            raise ValueError(
+                f"periodic length {self.size[0]:g} is shorter than two kernel supports ({2 * support:g})")
+        self.nx = max(1, int(math.floor(self.size[0] / support)))
+        self.ny = max(1, int(math.floor(self.size[1] / support)))
+        self.cell_w = (self.size[0] / self.nx, self.size[1] / self.ny)
+        self.n_cells = self.nx * self.ny
+        if self.n_cells > 50_000_000:
+            raise ValueError(f"neighbour grid of {self.n_cells} cells is too large for this region")
+        self.n_blocks = (self.n_cells + SCAN_BLOCK - 1) // SCAN_BLOCK
+        self.cell_count = ti.field(ti.i32, self.n_cells)
+        self.cell_start = ti.field(ti.i32, self.n_cells + 1)
+        self.block_sum = ti.field(ti.i32, self.n_blocks + 1)
+        self.particle_cell = ti.field(ti.i32, self.n)
+        self.rank_in_cell = ti.field(ti.i32, self.n)
+        self.order = ti.field(ti.i32, self.n)
+        self.outside = ti.field(ti.i32, ())
+        self.max_occupancy = ti.field(ti.i32, ())
+
+    # ---------------------------------------------------------------- binning
+    @ti.func
+    def cell_coords(self, p):
+        """Integer cell of a position, clamped to the grid."""
+        cx = ti.cast(ti.floor((p[0] - self.lo[0]) / self.cell_w[0]), ti.i32)
+        cy = ti.cast(ti.floor((p[1] - self.lo[1]) / self.cell_w[1]), ti.i32)
+        return ti.Vector([ti.min(ti.max(cx, 0), self.nx - 1), ti.min(ti.max(cy, 0), self.ny - 1)])
+
+    @ti.func
+    def inside(self, p):
+        ok = p[1] >= self.lo[1] and p[1] <= self.lo[1] + self.size[1]
+        if ti.static(not self.periodic_x):
+            ok = ok and p[0] >= self.lo[0] and p[0] <= self.lo[0] + self.size[0]
+        return ok
+
+    @ti.func
+    def bin_loops(self):
+        """The whole binning as consecutive parallel loops, callable at the top level of any
+        kernel (Taichi runs a kernel's top-level loops in order), so that a solver can fuse it
+        with its own work into one launch."""
+        for c in self.cell_count:  # 1. count, each particle taking a rank in its cell
+            self.cell_count[c] = 0
+        self.outside[None] = 0
+        for i in range(self.n):
+            p = self.x[i]
+            if not self.inside(p):
+                ti.atomic_add(self.outside[None], 1)
+            cc = self.cell_coords(p)
+            c = cc[1] * self.nx + cc[0]
+            self.particle_cell[i] = c
+            self.rank_in_cell[i] = ti.atomic_add(self.cell_count[c], 1)
+        for b in range(self.n_blocks):  # 2a. block totals, in parallel
+            total = 0
+            for k in range(SCAN_BLOCK):
+                c = b * SCAN_BLOCK + k
+                if c < self.n_cells:
+                    total += self.cell_count[c]
+            self.block_sum[b] = total
+        ti.loop_config(serialize=True)  # 2b. exclusive scan of the few block totals
+        for b in range(self.n_blocks + 1):
+            if b == 0:
+                self.block_sum[self.n_blocks] = 0
+            if b < self.n_blocks:
+                t = self.block_sum[b]
+                self.block_sum[b] = self.block_sum[self.n_blocks]
+                self.block_sum[self.n_blocks] += t
+        for b in range(self.n_blocks):  # 2c. scan inside each block, in parallel
+            running = self.block_sum[b]
+            for k in range(SCAN_BLOCK):
+                c = b * SCAN_BLOCK + k
+                if c < self.n_cells:
+                    self.cell_start[c] = running
+                    running += self.cell_count[c]
+        self.cell_start[self.n_cells] = self.block_sum[self.n_blocks]
+        for i in range(self.n):  # 3. scatter
+            self.order[self.cell_start[self.particle_cell[i]] + self.rank_in_cell[i]] = i
+        self.max_occupancy[None] = 0
+        for c in range(self.n_cells):  # 4. stable order inside each cell (insertion sort)
+            s = self.cell_start[c]
+            e = self.cell_start[c + 1]
+            ti.atomic_max(self.max_occupancy[None], e - s)
+            for a in range(s + 1, e):
+                key = self.order[a]
+                b = a - 1
+                while b >= s and self.order[b] > key:
+                    self.order[b + 1] = self.order[b]
+                    b -= 1
+                self.order[b + 1] = key
+
+    @ti.kernel
+    def bin(self):
+        """Builds `order` (sorted position -> particle) and `cell_start`; `outside[None]`
+        counts particles that left the grid."""
+        self.bin_loops()
+
+    # -------------------------------------------------------------- traversal
+    @ti.func
+    def _visit(self, i, xi, k0, k1, task: ti.template(), acc: ti.template()):
+        support2 = self.support * self.support
+        for j in range(k0, k1):
+            r_ij = xi - self.x[j]
+            if ti.static(self.periodic_x):
+                r_ij[0] -= self.size[0] * ti.round(r_ij[0] / self.size[0])
+            r2 = r_ij.dot(r_ij)
+            if r2 < support2 and j != i:
+                task(i, j, r_ij, ti.sqrt(r2), acc)
+
+    @ti.func
+    def for_each_neighbour(self, i, task: ti.template(), acc: ti.template()):
+        """Calls task(i, j, r_ij, r, acc) for every j != i closer than the support, with
+        r_ij = r_i - r_j (minimum image when periodic). Requires the particle data to be
+        permuted by the last `bin()`'s order."""
+        xi = self.x[i]
+        cc = self.cell_coords(xi)
+        for dy in ti.static(range(-1, 2)):
+            cy = cc[1] + dy
+            if cy >= 0 and cy < self.ny:
+                row = cy * self.nx
+                if ti.static(self.periodic_x and self.nx < 3):
+                    self._visit(i, xi, self.cell_start[row], self.cell_start[row + self.nx], task, acc)
+                elif ti.static(self.periodic_x):
+                    lo = cc[0] - 1
+                    hi = cc[0] + 1
+                    if lo < 0:  # wrapped left neighbour cell
+                        self._visit(i, xi, self.cell_start[row + self.nx - 1], self.cell_start[row + self.nx], task, acc)
+                        lo = 0
+                    if hi >= self.nx:  # wrapped right neighbour cell
+                        self._visit(i, xi, self.cell_start[row], self.cell_start[row + 1], task, acc)
+                        hi = self.nx - 1
+                    self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
+                else:
+                    lo = ti.max(cc[0] - 1, 0)
+                    hi = ti.min(cc[0] + 1, self.nx - 1)
+                    self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
+
+    @ti.kernel
+    def count_neighbours(self, out: ti.template()):
+        """Number of neighbours of every particle (diagnostics and tests)."""
+        for i in range(self.n):
+            cnt = 0
+            self.for_each_neighbour(i, self._count_task, cnt)
+            out[i] = cnt
+
+    @ti.func
+    def _count_task(self, i, j, r_ij, r, acc: ti.template()):
+        acc += 1

@@ -1,0 +1,83 @@
+"""Particle state as Taichi fields (structure of arrays), in the precision ti.init chose."""
+import numpy as np
+import taichi as ti
+
+FLUID = 0
+WALL = 1
+
+
+@ti.data_oriented
+class Particles:
+    """Positions, velocities, densities, pressures and kinds of all particles.
+
+    Wall particles live in the same arrays: their velocity, density and pressure hold the
+    extrapolated wall states (SPEC §2), so every pair loop reads a neighbour the same way.
+    `pid` is each particle's original index; the arrays are permuted by cell when binning.
+    """
+
+    def __init__(self, n, muscl=False):
+        self.n = int(n)
+        self.x = ti.Vector.field(2, float, self.n)
+        self.v = ti.Vector.field(2, float, self.n)
+        self.rho = ti.field(float, self.n)
+        self.p = ti.field(float, self.n)
+        self.drho = ti.field(float, self.n)
+        self.acc = ti.Vector.field(2, float, self.n)
+        self.kind = ti.field(ti.i32, self.n)
+        self.pid = ti.field(ti.i32, self.n)
+        # scratch for the permutation by cell
+        self._x_tmp = ti.Vector.field(2, float, self.n)
+        self._v_tmp = ti.Vector.field(2, float, self.n)
+        self._rho_tmp = ti.field(float, self.n)
+        self._kind_tmp = ti.field(ti.i32, self.n)
+        self._pid_tmp = ti.field(ti.i32, self.n)
+        self.muscl = muscl
+        if muscl:
+            self.grad_p = ti.Vector.field(2, float, self.n)
+            self.grad_v = ti.Matrix.field(2, 2, float, self.n)
+            self.correction = ti.Matrix.field(2, 2, float, self.n)
+
+    def load(self, x, v, rho, kind):
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.n, 2):
+            raise ValueError(f"expected {self.n} positions, got {x.shape}")
+        dtype = np.float32 if self.rho.dtype == ti.f32 else np.float64
+        self.x.from_numpy(x.astype(dtype))
+        self.v.from_numpy(np.asarray(v, dtype=dtype))
+        self.rho.from_numpy(np.asarray(rho, dtype=dtype))
+        self.kind.from_numpy(np.asarray(kind, dtype=np.int32))
+        self.pid.from_numpy(np.arange(self.n, dtype=np.int32))
+        self.p.fill(0.0)
+        self.drho.fill(0.0)
+        self.acc.fill(0.0)
+
+    def to_numpy(self):
+        """Host copy for output (never called inside the time loop except for output)."""
+        return {
+            "position": self.x.to_numpy(), "velocity": self.v.to_numpy(),
+            "density": self.rho.to_numpy(), "pressure": self.p.to_numpy(),
+            "kind": self.kind.to_numpy(), "id": self.pid.to_numpy(),
+        }
+
+    @ti.func
+    def permute_loops(self, order: ti.template()):
+        """Reorders the persistent state so that new[k] = old[order[k]] (two parallel loops,
+        callable at the top level of a kernel). Pressure, rates and gradients are recomputed
+        after every binning and need no copy."""
+        for k in range(self.n):
+            o = order[k]
+            self._x_tmp[k] = self.x[o]
+            self._v_tmp[k] = self.v[o]
+            self._rho_tmp[k] = self.rho[o]
+            self._kind_tmp[k] = self.kind[o]
+            self._pid_tmp[k] = self.pid[o]
+        for k in range(self.n):
+            self.x[k] = self._x_tmp[k]
+            self.v[k] = self._v_tmp[k]
+            self.rho[k] = self._rho_tmp[k]
+            self.kind[k] = self._kind_tmp[k]
+            self.pid[k] = self._pid_tmp[k]
+
+    @ti.kernel
+    def permute(self, order: ti.template()):
+        self.permute_loops(order)

@@ -1,0 +1,76 @@
+"""Riemann interface state of a particle pair and the three beta velocities.
+
+Sign convention (SPEC §1): particle i is the left state, neighbour j the right state,
+e_ij = (r_j - r_i)/|r_j - r_i| points from i to j, U_l = v_i.e_ij, U_r = v_j.e_ij.
+U_l > U_r means the pair approaches (compression).
+
+The beta velocity scales the dissipative part of P* (paper eq. 2):
+  c0    : beta = c0                          (plain approximate Riemann solver)
+  zhang : beta = min(eta max(U_l - U_r, 0), c0)            (paper eq. 5)
+  new   : beta = c0 min(1, Ma^2) if U_l < U_r else 0        (paper eq. 6)
+`new` is kept exactly as the paper writes it: under this convention it acts on
+*separating* pairs, while `zhang` acts on approaching ones.
+"""
+import taichi as ti
+
+BETA_KINDS = ("c0", "zhang", "new")
+
+
+@ti.func
+def beta_c0(u_l, u_r, c0):
+    """beta = c0: the standard approximate Riemann solver."""
+    return c0
+
+
+@ti.func
+def beta_zhang(u_l, u_r, c0, eta):
+    """Paper eq. (5): beta = min(eta * max(U_l - U_r, 0), c0)."""
+    return ti.min(eta * ti.max(u_l - u_r, 0.0), c0)
+
+
+@ti.func
+def beta_new(u_l, u_r, c0):
+    """Paper eq. (6): beta = c0 min(1, Ma^2) when U_l < U_r, else 0,
+    with Ma^2 = min(U_l^2, U_r^2) / c0^2."""
+    beta = 0.0
+    if u_l < u_r:
+        mach2 = ti.min(u_l * u_l, u_r * u_r) / (c0 * c0)
+        beta = c0 * ti.min(1.0, mach2)
+    return beta
+
+
+@ti.func
+def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta):
+    """Dispatch at compile time on the run's beta formulation."""
+    beta = 0.0
+    if ti.static(kind == "c0"):
+        beta = beta_c0(u_l, u_r, c0)
+    elif ti.static(kind == "zhang"):
+        beta = beta_zhang(u_l, u_r, c0, eta)
+    else:
+        beta = beta_new(u_l, u_r, c0)
+    return beta
+
+
+@ti.func
+def interface_velocity(rho_l, rho_r, u_l, u_r, p_l, p_r, c0):
+    """Paper eq. (1): U* = (rho_l U_l + rho_r U_r)/(rho_l + rho_r) + (P_l - P_r)/(c0 (rho_l + rho_r))."""
+    rho_sum = rho_l + rho_r
+    return (rho_l * u_l + rho_r * u_r) / rho_sum + (p_l - p_r) / (c0 * rho_sum)
+
+
+@ti.func
+def interface_pressure(rho_l, rho_r, u_l, u_r, p_l, p_r, beta):
+    """Paper eq. (2): P* = (rho_l P_r + rho_r P_l)/(rho_l + rho_r) + beta rho_l rho_r (U_l - U_r)/(rho_l + rho_r)."""
+    rho_sum = rho_l + rho_r
+    return (rho_l * p_r + rho_r * p_l) / rho_sum + beta * rho_l * rho_r * (u_l - u_r) / rho_sum
+
+
+@ti.func
+def interface_vector_velocity(rho_l, rho_r, v_l, v_r, u_star, e_ij):
+    """V* = U* e_ij + (v_bar - U_bar e_ij): the normal part from the Riemann problem,
+    the tangential part the density-weighted average (text after paper eq. 4)."""
+    rho_sum = rho_l + rho_r
+    v_bar = (rho_l * v_l + rho_r * v_r) / rho_sum
+    u_bar = v_bar.dot(e_ij)
+    return u_star * e_ij + (v_bar - u_bar * e_ij)

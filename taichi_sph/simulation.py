@@ -1,0 +1,172 @@
+"""The run loop every scene shares: command line, output folder, time loop with snapshots,
+the stability guard, pictures and summary.json. A scene supplies its physics and figures.
+
+A scene object provides:
+  name, description, defaults (dp, t_end, c0, snapshot_every)
+  add_arguments(parser)         scene flags (optional)
+  check(args)                   raise ConfigError for bad scene input
+  build(args)                   -> (SolverConfig, x, v, rho, kind)
+  picture(args)                 -> dict(field, label, extent, vrange, radius) or None
+  picture_values(solver, data)  -> per-particle values of the pictured field
+  on_snapshot(solver, data, t)  per-snapshot outputs (optional)
+  summarize(solver, data)       -> dict of the scene's figures at the end time
+"""
+import os
+import sys
+import time
+import traceback
+
+import numpy as np
+
+from . import backend, cli, io
+from .config import ConfigError
+from .particles import FLUID
+from .progress import Progress
+
+EXIT_UNSTABLE = 3
+EXIT_ERROR = 1
+EXIT_INTERRUPTED = 130
+STALE_OUTPUTS = ("summary.json", "particles.h5", "particles.xmf")
+
+
+def parse(scene, argv=None):
+    prog = f"{scene.name}.py"
+    parser = cli.common_parser(prog, scene.description, scene.defaults)
+    if hasattr(scene, "add_arguments"):
+        scene.add_arguments(parser)
+    args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = os.path.join("runs", scene.name)
+    try:
+        cli.check_common(args)
+        scene.check(args)
+        cfg, x, v, rho, kind = scene.build(args)
+        cfg.validate()
+        cli.prepare_out_dir(args.out)
+    except ConfigError as e:
+        cli.fail(prog, str(e))
+    return args, (cfg, x, v, rho, kind)
+
+
+def _clear_stale(out_dir):
+    for name in STALE_OUTPUTS:
+        path = os.path.join(out_dir, name)
+        if os.path.exists(path):
+            os.remove(path)
+
+
+def _base_summary(scene, args, cfg, arch, solver):
+    return {
+        "scene": scene.name, "dp": cfg.dp, "beta": cfg.beta, "eta": cfg.eta, "muscl": cfg.muscl,
+        "c0": cfg.c0, "cfl": cfg.cfl, "h_factor": cfg.h_factor, "precision": args.precision,
+        "arch": arch, "arch_requested": args.arch, "particles": solver.n,
+        "fluid_particles": solver.n_fluid, "t_end": args.t_end,
+    }
+
+
+def run(scene, argv=None):
+    """Runs one scene from its command line; returns the process exit code."""
+    args, (cfg, x, v, rho, kind) = parse(scene, argv)
+    prog = f"{scene.name}.py"
+    t_wall0 = time.perf_counter()
+    arch = backend.init(args.arch, args.precision)
+    from .solver import Solver  # after ti.init: the solver allocates fields
+    if not args.no_pictures:
+        from . import render
+
+    _clear_stale(args.out)
+    t0 = time.perf_counter()
+    solver = Solver(cfg, x, v, rho, kind)
+    solver.out_dir = args.out
+    code, msg = solver.initialize()
+    summary = _base_summary(scene, args, cfg, arch, solver)
+    writer = io.SnapshotWriter(args.out, attrs={k: v for k, v in summary.items() if v is not None})
+    picture = None if args.no_pictures else scene.picture(args)
+    frames = None
+    if picture:
+        vmin = args.vmin if args.vmin is not None else picture["vrange"][0]
+        vmax = args.vmax if args.vmax is not None else picture["vrange"][1]
+        frames = render.FrameRenderer(
+            args.out, extent=picture["extent"], vrange=(vmin, vmax), radius=picture["radius"],
+            prefix=picture["field"], width=picture.get("width", 900), colorbar_label=picture["label"],
+            title_lines=(f"{scene.name}   beta = {cfg.beta}" + (f"  eta = {cfg.eta:g}" if cfg.beta == "zhang" else "")
+                         + f"   MUSCL {'on' if cfg.muscl else 'off'}   dp = {cfg.dp:g} m   c0 = {cfg.c0:g} m/s",))
+    compile_seconds = time.perf_counter() - t0
+    progress = Progress(args.t_end, enabled=not args.quiet)
+    compute_seconds = 0.0
+    status, reason = "completed", None
+
+    def snapshot():
+        data = solver.particles.to_numpy()
+        writer.write(solver.time, solver.steps, data)
+        if hasattr(scene, "on_snapshot"):
+            scene.on_snapshot(solver, data, solver.time)
+        if frames is not None:
+            fluid = data["kind"] == FLUID
+            values = scene.picture_values(solver, data)
+            frames.frame(data["position"][fluid], values[fluid], solver.time)
+        return data
+
+    try:
+        if code != 0:
+            status, reason = "unstable", msg
+        else:
+            snapshot()
+            n_snap = 1
+            while status == "completed" and solver.time < args.t_end - 1e-12:
+                target = min(n_snap * args.snapshot_every, args.t_end)
+                if args.t_end - target < 1e-9 * args.t_end:
+                    target = args.t_end
+                tc = time.perf_counter()
+                code, msg = solver.advance(target, on_step=lambda s: progress.update(s.time, s.steps))
+                compute_seconds += time.perf_counter() - tc
+                if code != 0:
+                    status, reason = "unstable", msg
+                    break
+                snapshot()
+                n_snap += 1
+            progress.close(solver.time, solver.steps)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", "interrupted by the user"
+    except Exception as e:  # keep what was written; say what happened in one line
+        status, reason = "error", f"{type(e).__name__}: {e}"
+        with open(os.path.join(args.out, "error.log"), "w") as f:
+            traceback.print_exc(file=f)
+
+    wall = time.perf_counter() - t_wall0
+    summary.update({
+        "status": status, "stable": status in ("completed", "interrupted"), "reason": reason,
+        "steps": solver.steps, "time_reached": solver.time, "snapshots": len(writer.entries),
+        "wall_seconds": wall, "compile_seconds": compile_seconds, "compute_seconds": compute_seconds,
+        "particle_steps_per_second": solver.n * solver.steps / compute_seconds if compute_seconds > 0 else 0.0,
+        "phase_seconds": dict(solver.phase_seconds),
+    })
+    if status == "completed":
+        try:
+            summary.update(scene.summarize(solver, solver.particles.to_numpy()))
+        except Exception as e:
+            status, reason = "error", f"post-processing failed: {type(e).__name__}: {e}"
+            summary.update({"status": status, "reason": reason})
+    if frames is not None:
+        summary["gif"] = frames.finish()
+    io.write_json_atomic(os.path.join(args.out, "summary.json"), summary)
+
+    if status == "unstable":
+        print(f"{prog}: error: unstable at t = {solver.time:.6g} s, step {solver.steps}: {reason}; "
+              f"{len(writer.entries)} snapshots kept in {writer.h5_path}", file=sys.stderr)
+        return EXIT_UNSTABLE
+    if status == "interrupted":
+        print(f"{prog}: interrupted at t = {solver.time:.6g} s; {len(writer.entries)} snapshots kept",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if status == "error":
+        print(f"{prog}: error: {reason} (traceback in {args.out}/error.log)", file=sys.stderr)
+        return EXIT_ERROR
+    if not args.quiet and hasattr(scene, "report"):
+        print(scene.report(summary))
+    return 0
+
+
+def relative_error_profile(y, u, u_exact, u_ref):
+    order = np.argsort(y, kind="stable")
+    return y[order], u[order], u_exact[order], (u[order] - u_exact[order]) / u_ref

@@ -1,0 +1,378 @@
+"""Riemann WCSPH solver: pair physics, rates and the time integrator.
+
+One step of the integrator (a position-Verlet / kick-drift-kick scheme with the density
+staggered like the positions, second order; SPEC §1):
+    x^{n+1/2}   = x^n + dt/2 v^n,          rho^{n+1/2} = rho^n + dt/2 (drho/dt)^n
+    bin, p = c0^2 (rho - rho0), wall states, [MUSCL gradients]
+    v^{n+1}     = v^n + dt a(x^{n+1/2}, rho^{n+1/2}, v^n)                 (eq. 4)
+    wall states and [MUSCL velocity gradients] with v^{n+1}
+    rho^{n+1}   = rho^{n+1/2} + dt/2 (drho/dt)(x^{n+1/2}, v^{n+1})        (eq. 3)
+    x^{n+1}     = x^{n+1/2} + dt/2 v^{n+1}
+Both pair loops of a step see the same positions, so one binning a step serves both.
+"""
+import math
+import time
+
+import numpy as np
+import taichi as ti
+
+from . import boundary, riemann
+from .config import SolverConfig
+from .kernel import SUPPORT_FACTOR, kernel_gradient, wendland_c2
+from .muscl import reconstruct_pair_scalar, reconstruct_pair_vector
+from .neighbours import CellGrid
+from .particles import FLUID, WALL, Particles
+
+# guard status codes (see Solver.check)
+OK, NON_FINITE, DENSITY_OUT_OF_BAND, LEFT_DOMAIN, DT_COLLAPSE = 0, 1, 2, 3, 4
+STATUS_TEXT = {
+    NON_FINITE: "non-finite position, velocity or density",
+    DENSITY_OUT_OF_BAND: "density outside the sane band",
+    LEFT_DOMAIN: "particle left the scene's bounding region",
+    DT_COLLAPSE: "time step collapsed",
+}
+
+GradAcc = ti.types.struct(moment=ti.types.matrix(2, 2, float), grad_p=ti.types.vector(2, float),
+                          grad_v=ti.types.matrix(2, 2, float))
+WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=ti.types.vector(2, float), vw=ti.types.vector(2, float))
+BetaAcc = ti.types.struct(lo=float, hi=float, total=float, count=ti.i32)
+
+
+@ti.data_oriented
+class Solver:
+    def __init__(self, cfg: SolverConfig, x, v, rho, kind):
+        self.cfg = cfg.validate()
+        kind = np.asarray(kind, dtype=np.int32)
+        self.n = len(kind)
+        self.n_fluid = int(np.sum(kind == FLUID))
+        self.has_walls = bool(np.any(kind == WALL))
+        self.particles = Particles(self.n, muscl=cfg.muscl)
+        self.particles.load(x, v, rho, kind)
+        self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi,
+                             SUPPORT_FACTOR * cfg.h, periodic_x=cfg.periodic_x)
+        # compile-time constants of the kernels
+        self.h = cfg.h
+        self.c0 = float(cfg.c0)
+        self.rho0 = float(cfg.rho0)
+        self.mass = cfg.mass
+        self.eta = float(cfg.eta)
+        self.beta_kind = cfg.beta
+        self.muscl = bool(cfg.muscl)
+        self.periodic_x = bool(cfg.periodic_x)
+        self.density_band = float(cfg.density_band)
+        self.viscous = cfg.nu > 0
+        self.mu = cfg.rho0 * cfg.nu
+        self.g = ti.Vector([float(cfg.body_force[0]), float(cfg.body_force[1])])
+        self.v_wall = ti.Vector([float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1])])
+        self.status = ti.field(ti.i32, ())
+        self.status_index = ti.field(ti.i32, ())
+        self.max_speed2 = ti.field(float, ())
+        self.max_acc2 = ti.field(float, ())
+        if cfg.collect_beta_stats:  # per-particle min/max/sum/count of beta over its pairs
+            self.beta_stats = ti.Vector.field(4, float, self.n)
+        self.time = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.dt_first = None
+        # binning: drift + bin + sort + permute + EOS; momentum: forces + kick;
+        # continuity: density rates + the closing half steps
+        self.phase_seconds = {"binning": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
+                              "continuity": 0.0, "guard": 0.0}
+        self.timed = False  # when True, phases are synchronised and timed (benchmarks)
+
+    # ================================================================ pair physics
+    @ti.func
+    def _pair_states(self, i, j, r_ij, r):
+        """Left/right states of the pair's Riemann problem, first order or MUSCL."""
+        P = self.particles
+        v_l, v_r = P.v[i], P.v[j]
+        p_l, p_r = P.p[i], P.p[j]
+        if ti.static(self.muscl):
+            r_ji = -r_ij
+            p_l, p_r = reconstruct_pair_scalar(P.p[i], P.p[j], P.grad_p[i], P.grad_p[j], r_ji)
+            v_l, v_r = reconstruct_pair_vector(P.v[i], P.v[j], P.grad_v[i], P.grad_v[j], r_ji)
+        e_ij = -r_ij / r
+        return e_ij, v_l, v_r, p_l, p_r
+
+    @ti.func
+    def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
+        P = self.particles
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        rho_i, rho_j = P.rho[i], P.rho[j]
+        u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
+        p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += -2.0 * self.mass * p_star / (rho_i * rho_j) * grad_w  # eq. (4)
+        if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
+            acc += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w)
+                    / (rho_i * rho_j * (r * r + 0.01 * self.h * self.h))) * (P.v[i] - P.v[j])
+
+    @ti.func
+    def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
+        P = self.particles
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        rho_i, rho_j = P.rho[i], P.rho[j]
+        u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
+        u_star = riemann.interface_velocity(rho_i, rho_j, u_l, u_r, p_l, p_r, self.c0)
+        v_star = riemann.interface_vector_velocity(rho_i, rho_j, v_l, v_r, u_star, e_ij)
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += 2.0 * rho_i * self.mass / rho_j * (P.v[i] - v_star).dot(grad_w)  # eq. (3)
+
+    @ti.func
+    def _gradient_task(self, i, j, r_ij, r, acc: ti.template()):
+        """Difference-form gradients sum_j V_j (phi_j - phi_i) grad W and the moment matrix
+        sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
+        P = self.particles
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        vol_j = self.mass / P.rho[j]
+        acc.moment += vol_j * (-r_ij).outer_product(grad_w)
+        acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
+        acc.grad_v += vol_j * (P.v[j] - P.v[i]).outer_product(grad_w)
+
+    @ti.func
+    def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
+        P = self.particles
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += self.mass / P.rho[j] * (P.v[j] - P.v[i]).outer_product(grad_w)
+
+    @ti.func
+    def _wall_task(self, i, j, r_ij, r, acc: ti.template()):
+        P = self.particles
+        if P.kind[j] == FLUID:
+            w = wendland_c2(r, self.h)
+            acc.w += w
+            acc.pw += P.p[j] * w
+            acc.rho_r_w += P.rho[j] * r_ij * w  # r_wf = r_w - r_f
+            acc.vw += P.v[j] * w
+
+    @ti.func
+    def _beta_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        beta = riemann.beta_velocity(self.beta_kind, v_l.dot(e_ij), v_r.dot(e_ij), self.c0, self.eta)
+        acc.lo = ti.min(acc.lo, beta)
+        acc.hi = ti.max(acc.hi, beta)
+        acc.total += beta
+        acc.count += 1
+
+    # ================================================================ kernels
+    @ti.kernel
+    def _start_stage(self, half_dt: float):
+        """Drift and density half step, then binning, the permutation by cell and the EOS,
+        fused into one launch (Taichi runs a kernel's top-level loops in order)."""
+        P = self.particles
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                P.rho[i] += half_dt * P.drho[i]
+                P.x[i] = self._drifted(P.x[i], P.v[i], half_dt)
+        self.grid.bin_loops()
+        P.permute_loops(self.grid.order)
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                P.p[i] = self.c0 * self.c0 * (P.rho[i] - self.rho0)  # linear EOS
+
+    @ti.func
+    def _drifted(self, x, v, half_dt):
+        y = x + half_dt * v
+        if ti.static(self.periodic_x):
+            lo, length = self.grid.lo[0], self.grid.size[0]
+            y[0] = lo + (y[0] - lo) - length * ti.floor((y[0] - lo) / length)
+        return y
+
+    @ti.kernel
+    def _wall_states(self):
+        P = self.particles
+        for i in range(self.n):
+            if P.kind[i] == WALL:
+                acc = WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
+                self.grid.for_each_neighbour(i, self._wall_task, acc)
+                p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.g, ti.Vector.zero(float, 2))
+                P.p[i] = p_w
+                P.rho[i] = boundary.wall_density(p_w, self.rho0, self.c0)
+                P.v[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.v_wall)
+
+    @ti.kernel
+    def _gradients(self):
+        P = self.particles
+        for i in range(self.n):
+            P.grad_p[i] = ti.Vector.zero(float, 2)
+            P.grad_v[i] = ti.Matrix.zero(float, 2, 2)
+            P.correction[i] = ti.Matrix.identity(float, 2)
+            if P.kind[i] == FLUID:
+                acc = GradAcc(moment=ti.Matrix.zero(float, 2, 2), grad_p=ti.Vector.zero(float, 2),
+                              grad_v=ti.Matrix.zero(float, 2, 2))
+                self.grid.for_each_neighbour(i, self._gradient_task, acc)
+                corr = ti.Matrix.identity(float, 2)
+                # near a free surface the moment matrix degenerates: keep the plain gradient
+                if acc.moment.determinant() > 0.1:
+                    corr = acc.moment.inverse()
+                P.correction[i] = corr
+                P.grad_p[i] = corr @ acc.grad_p
+                P.grad_v[i] = acc.grad_v @ corr
+
+    @ti.kernel
+    def _velocity_gradients(self):
+        P = self.particles
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                g = ti.Matrix.zero(float, 2, 2)
+                self.grid.for_each_neighbour(i, self._velocity_gradient_task, g)
+                P.grad_v[i] = g @ P.correction[i]
+
+    @ti.kernel
+    def _momentum_and_kick(self, dt: float):
+        P = self.particles
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                a = ti.Vector.zero(float, 2)
+                self.grid.for_each_neighbour(i, self._momentum_task, a)
+                P.acc[i] = a + self.g
+            else:
+                P.acc[i] = ti.Vector.zero(float, 2)
+        for i in range(self.n):  # kick, once every particle has its acceleration
+            if P.kind[i] == FLUID:
+                P.v[i] += dt * P.acc[i]
+
+    @ti.kernel
+    def _continuity_and_finish(self, half_dt: float):
+        P = self.particles
+        for i in range(self.n):
+            d = 0.0
+            if P.kind[i] == FLUID:
+                self.grid.for_each_neighbour(i, self._continuity_task, d)
+            P.drho[i] = d
+        for i in range(self.n):  # density and position half steps to the end of the step
+            if P.kind[i] == FLUID:
+                P.rho[i] += half_dt * P.drho[i]
+                P.x[i] = self._drifted(P.x[i], P.v[i], half_dt)
+
+    @ti.kernel
+    def _collect_beta(self):
+        P = self.particles
+        for i in range(self.n):
+            acc = BetaAcc(lo=1e30, hi=-1e30, total=0.0, count=0)
+            if P.kind[i] == FLUID:
+                self.grid.for_each_neighbour(i, self._beta_task, acc)
+            self.beta_stats[i] = ti.Vector([acc.lo, acc.hi, acc.total, ti.cast(acc.count, float)])
+
+    @ti.kernel
+    def _check(self) -> ti.i32:
+        """Guard and time-step reductions in one pass over the particles, on the device."""
+        P = self.particles
+        self.status[None] = OK
+        self.status_index[None] = -1
+        self.max_speed2[None] = 0.0
+        self.max_acc2[None] = 0.0
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                x, v, rho, a = P.x[i], P.v[i], P.rho[i], P.acc[i]
+                s = x[0] + x[1] + v[0] + v[1] + rho + a[0] + a[1]
+                code = OK
+                if not (s == s and ti.abs(s) < 1e30):  # NaN fails s == s
+                    code = NON_FINITE
+                elif ti.abs(rho / self.rho0 - 1.0) > self.density_band:
+                    code = DENSITY_OUT_OF_BAND
+                elif not self.grid.inside(x):
+                    code = LEFT_DOMAIN
+                if code != OK:
+                    if ti.atomic_max(self.status[None], code) < code:
+                        self.status_index[None] = P.pid[i]
+                ti.atomic_max(self.max_speed2[None], v.dot(v))
+                ti.atomic_max(self.max_acc2[None], a.dot(a))
+        return self.status[None]
+
+    # ================================================================ driver
+    def _phase(self, name, fn):
+        if self.timed:
+            ti.sync()
+            t0 = time.perf_counter()
+            fn()
+            ti.sync()
+            self.phase_seconds[name] += time.perf_counter() - t0
+        else:
+            fn()
+
+    def _forces(self, dt):
+        """Momentum equation at the current positions, then the kick v += dt a."""
+        if self.has_walls:
+            self._phase("walls", self._wall_states)
+        if self.muscl:
+            self._phase("gradients", self._gradients)
+        self._phase("momentum", lambda: self._momentum_and_kick(dt))
+
+    def _density_rates(self, half_dt):
+        """drho/dt at the current positions with the current velocities, then the density
+        and position half steps."""
+        if self.has_walls:
+            self._phase("walls", self._wall_states)
+        if self.muscl:
+            self._phase("gradients", self._velocity_gradients)
+        self._phase("continuity", lambda: self._continuity_and_finish(half_dt))
+
+    def initialize(self):
+        """Binning, pressure and rates at t = 0 (zero-length steps), so that the first half
+        step of the density is consistent; compiles every kernel outside the timed loop."""
+        self._phase("binning", lambda: self._start_stage(0.0))
+        self._forces(0.0)
+        self._density_rates(0.0)
+        return self.check()
+
+    def check(self):
+        """Runs the guard; returns (code, message or None)."""
+        t0 = time.perf_counter()
+        code = self._check()
+        if code == OK and self.grid.outside[None] > 0:
+            code = LEFT_DOMAIN
+        self.phase_seconds["guard"] += time.perf_counter() - t0
+        if code == OK:
+            return OK, None
+        where = self.status_index[None]
+        return code, f"{STATUS_TEXT[code]} (particle {where})" if where >= 0 else STATUS_TEXT[code]
+
+    def time_step(self):
+        """dt from the acoustic CFL, the viscous limit and the force limit (SPEC §1)."""
+        cfg = self.cfg
+        v_max = math.sqrt(max(self.max_speed2[None], 0.0))
+        a_max = math.sqrt(max(self.max_acc2[None], 0.0))
+        dt = cfg.cfl * self.h / (self.c0 + v_max)
+        if self.viscous:
+            dt = min(dt, 0.125 * self.h * self.h / cfg.nu)
+        if a_max > 0:
+            dt = min(dt, 0.25 * math.sqrt(self.h / a_max))
+        return dt
+
+    def step(self, dt):
+        half = 0.5 * dt
+        self._phase("binning", lambda: self._start_stage(half))
+        self._forces(dt)
+        self._density_rates(half)
+        self.time += dt
+        self.steps += 1
+        self.dt = dt
+
+    def advance(self, t_target, on_step=None):
+        """Steps until t_target (the last step is shortened to land on it). Returns
+        (code, message); stops at the first guard trip."""
+        while self.time < t_target - 1e-12 * max(1.0, t_target):
+            code, msg = self.check()
+            if code != OK:
+                return code, msg
+            dt = self.time_step()
+            if self.dt_first is None:
+                self.dt_first = dt
+            elif dt < 1e-4 * self.dt_first:
+                return DT_COLLAPSE, f"{STATUS_TEXT[DT_COLLAPSE]} (dt = {dt:.3e} s)"
+            self.step(min(dt, t_target - self.time))
+            if on_step is not None:
+                on_step(self)
+        return self.check()
+
+    def beta_statistics(self):
+        """Per-particle (min, max, mean, count) of beta over the particle's pairs, at the
+        current state. Only available when the run asked for it (no cost otherwise)."""
+        if not self.cfg.collect_beta_stats:
+            raise RuntimeError("beta statistics were not requested (collect_beta_stats=False)")
+        self._collect_beta()
+        s = self.beta_stats.to_numpy()
+        count = np.maximum(s[:, 3], 1)
+        return {"min": s[:, 0], "max": s[:, 1], "mean": s[:, 2] / count, "count": s[:, 3]}
