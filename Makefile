@@ -11,12 +11,12 @@ venv: $(VENV)/.installed
 # Re-installs only when the project metadata changes.
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e ".[test,plot]"
 	touch $@
 
+# The main job: two jets colliding, beta = new with MUSCL; pressure pictures in $(DEMO_OUT).
 demo: venv
-	$(PY) scenes/poiseuille.py --dp 0.02 --t-end 0.2 --beta new --out $(DEMO_OUT)
+	$(PY) scenes/jet_impact.py --dp 0.01 --t-end 0.03 --beta new --muscl --out $(DEMO_OUT)
 
 test: venv
 	$(PY) -m pytest -q

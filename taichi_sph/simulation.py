@@ -18,7 +18,7 @@ import traceback
 
 import numpy as np
 
-from . import backend, cli, io
+from . import __version__, backend, cli, io
 from .config import ConfigError
 from .particles import FLUID
 from .progress import Progress
@@ -61,6 +61,7 @@ def _base_summary(scene, args, cfg, arch, solver):
         "c0": cfg.c0, "cfl": cfg.cfl, "h_factor": cfg.h_factor, "precision": args.precision,
         "arch": arch, "arch_requested": args.arch, "particles": solver.n,
         "fluid_particles": solver.n_fluid, "t_end": args.t_end,
+        "taichi_version": backend.taichi_version(), "taichi_sph_version": __version__,
     }
 
 
@@ -69,7 +70,7 @@ def run(scene, argv=None):
     args, (cfg, x, v, rho, kind) = parse(scene, argv)
     prog = f"{scene.name}.py"
     t_wall0 = time.perf_counter()
-    arch = backend.init(args.arch, args.precision)
+    arch = backend.init(args.arch, args.precision, quiet=args.quiet)
     from .solver import Solver  # after ti.init: the solver allocates fields
     if not args.no_pictures:
         from . import render

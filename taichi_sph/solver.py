@@ -68,6 +68,9 @@ class Solver:
         self.status_index = ti.field(ti.i32, ())
         self.max_speed2 = ti.field(float, ())
         self.max_acc2 = ti.field(float, ())
+        self.max_pressure = ti.field(float, ())
+        self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
+        self.peak_time = 0.0
         if cfg.collect_beta_stats:  # per-particle min/max/sum/count of beta over its pairs
             self.beta_stats = ti.Vector.field(4, float, self.n)
         self.time = 0.0
@@ -263,6 +266,7 @@ class Solver:
         self.status_index[None] = -1
         self.max_speed2[None] = 0.0
         self.max_acc2[None] = 0.0
+        self.max_pressure[None] = -1e30
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 x, v, rho, a = P.x[i], P.v[i], P.rho[i], P.acc[i]
@@ -276,9 +280,10 @@ class Solver:
                     code = LEFT_DOMAIN
                 if code != OK:
                     if ti.atomic_max(self.status[None], code) < code:
-                        self.status_index[None] = P.pid[i]
+                        self.status_index[None] = i
                 ti.atomic_max(self.max_speed2[None], v.dot(v))
                 ti.atomic_max(self.max_acc2[None], a.dot(a))
+                ti.atomic_max(self.max_pressure[None], P.p[i])
         return self.status[None]
 
     # ================================================================ driver
@@ -325,9 +330,17 @@ class Solver:
             code = LEFT_DOMAIN
         self.phase_seconds["guard"] += time.perf_counter() - t0
         if code == OK:
+            p_max = self.max_pressure[None]
+            if p_max > self.peak_pressure:
+                self.peak_pressure, self.peak_time = p_max, self.time
             return OK, None
-        where = self.status_index[None]
-        return code, f"{STATUS_TEXT[code]} (particle {where})" if where >= 0 else STATUS_TEXT[code]
+        i = self.status_index[None]
+        if i < 0:
+            return code, STATUS_TEXT[code]
+        x, y = self.particles.x[i]
+        return code, f"{STATUS_TEXT[code]}: particle {self.particles.pid[i]} at ({x:.4g}, {y:.4g}) m, " \
+                     f"density {self.particles.rho[i]:.6g} kg/m^3"
+
 
     def time_step(self):
         """dt from the acoustic CFL, the viscous limit and the force limit (SPEC §1)."""

@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Two inviscid water jets colliding head-on: the patch test of SPEC §3.
+
+Each jet is 1 m long (along x) and 0.667 m wide, moving at +U and -U towards x = 0,
+the facing rows dp apart at t = 0. Free surface all round: no walls, no gravity.
+An acoustic impact raises the pressure behind the shock to about rho0 c0 U.
+"""
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from taichi_sph import io, simulation  # noqa: E402
+from taichi_sph.config import ConfigError, SolverConfig  # noqa: E402
+from taichi_sph.particles import FLUID  # noqa: E402
+
+
+class JetImpact:
+    name = "jet_impact"
+    description = __doc__.strip().splitlines()[0]
+    defaults = {"dp": 0.01, "t_end": 0.03, "c0": 20.0, "snapshot_every": 0.005}
+    length = 1.0    # each jet, along the motion [m]
+    width = 0.667   # [m]
+    rho0 = 1000.0
+    axis_band = 1.0  # half-width of the axis band, in dp
+
+    def add_arguments(self, parser):
+        parser.add_argument("--speed", type=float, default=1.0, help="speed U of each jet [m/s]")
+
+    def check(self, args):
+        if not args.speed > 0:
+            raise ConfigError(f"--speed must be positive, got {args.speed:g}")
+        if self.width / args.dp < 10:
+            raise ConfigError(f"--dp {args.dp:g} is too coarse: fewer than 10 particles across a jet "
+                              f"({self.width:g} m); use dp <= {self.width / 10:.4g}")
+        if args.dp < 5e-4:
+            raise ConfigError(f"--dp {args.dp:g} is absurdly fine for this scene (over 2.6M particles)")
+        if args.speed >= args.c0:
+            raise ConfigError(f"--speed {args.speed:g} must stay well below --c0 {args.c0:g} (weak compressibility)")
+
+    def build(self, args):
+        dp, u = args.dp, args.speed
+        nx, ny = int(round(self.length / dp)), int(round(self.width / dp))
+        xs = (np.arange(nx) + 0.5) * dp
+        ys = (np.arange(ny) + 0.5 - 0.5 * ny) * dp  # symmetric about y = 0
+        gx, gy = [a.ravel() for a in np.meshgrid(xs, ys)]
+        # left jet first, then its mirror image: particle k of one is the mirror of k of the other
+        x = np.column_stack([np.concatenate([-gx, gx]), np.concatenate([gy, gy])])
+        v = np.zeros_like(x)
+        v[: len(gx), 0] = u
+        v[len(gx):, 0] = -u
+        kind = np.full(len(x), FLUID)
+        rho = np.full(len(x), self.rho0)
+        margin = 0.5 + 3.0 * u * max(args.t_end, 0.03)  # room for the splash
+        half_w = 0.5 * ny * dp
+        cfg = SolverConfig(
+            dp=dp, c0=args.c0, rho0=self.rho0, h_factor=args.h_factor, beta=args.beta, eta=args.eta,
+            muscl=args.muscl, cfl=args.cfl, domain_lo=(-self.length - margin, -half_w - margin),
+            domain_hi=(self.length + margin, half_w + margin))
+        self.p_ref = self.rho0 * args.c0 * u
+        self.dp = dp
+        self.axis_rows = []
+        return cfg, x, v, rho, kind
+
+    def picture(self, args):
+        grow = 1.5 * args.speed * args.t_end
+        return {"field": "pressure", "label": "p / (rho0 c0 U)", "vrange": (-0.25, 1.25),
+                "extent": (-self.length - 0.05, self.length + 0.05,
+                           -0.5 * self.width - 0.1 - grow, 0.5 * self.width + 0.1 + grow),
+                "radius": 0.75 * args.dp, "width": 900}
+
+    def picture_values(self, solver, data):
+        return data["pressure"] / self.p_ref
+
+    def on_snapshot(self, solver, data, t):
+        """Pressure along the jets' axis (|y| < axis_band dp), appended to axis_pressure.csv."""
+        fluid = data["kind"] == FLUID
+        pos = data["position"][fluid]
+        band = np.abs(pos[:, 1]) < self.axis_band * self.dp
+        order = np.argsort(pos[band, 0], kind="stable")
+        xs = pos[band, 0][order]
+        ps = data["pressure"][fluid][band][order] / self.p_ref
+        self.axis_rows.append(np.column_stack([np.full(len(xs), t), xs, ps]))
+        rows = np.concatenate(self.axis_rows)
+        io.write_csv(os.path.join(solver.out_dir, "axis_pressure.csv"), ["time", "x", "p_nondim"],
+                     [rows[:, 0], rows[:, 1], rows[:, 2]])
+
+    def summarize(self, solver, data):
+        fluid = data["kind"] == FLUID
+        p = data["pressure"][fluid] / self.p_ref
+        momentum = (solver.cfg.mass * data["velocity"][fluid]).sum(axis=0)
+        return {"max_pressure_nondim": float(np.max(p)), "min_pressure_nondim": float(np.min(p)),
+                "peak_pressure_nondim": float(solver.peak_pressure / self.p_ref),
+                "peak_time": float(solver.peak_time), "pressure_reference": self.p_ref,
+                "total_momentum": [float(momentum[0]), float(momentum[1])]}
+
+    def report(self, summary):
+        return (f"jet_impact dp={summary['dp']:g} beta={summary['beta']} muscl={summary['muscl']}: "
+                f"max p/(rho0 c0 U) at t_end = {summary['max_pressure_nondim']:.4f}, peak "
+                f"{summary['peak_pressure_nondim']:.4f} at t = {summary['peak_time']:.4g} s, "
+                f"{summary['steps']} steps, {summary['wall_seconds']:.1f} s wall, "
+                f"{summary['particle_steps_per_second']:.3g} particle-steps/s")
+
+
+if __name__ == "__main__":
+    sys.exit(simulation.run(JetImpact()))

@@ -1,0 +1,98 @@
+"""Two-jet impact: regression of the scene, symmetry, momentum, pictures and the guard."""
+import json
+import types
+
+import h5py
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+from conftest import run_script
+
+
+@pytest.fixture(scope="module")
+def coarse(tmp_path_factory):
+    out = tmp_path_factory.mktemp("jets")
+    proc = run_script("scenes/jet_impact.py", "--dp", "0.04", "--t-end", "0.03", "--beta", "new",
+                      "--muscl", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_coarse_peak_pressure_in_band(coarse):
+    _, s = coarse
+    assert s["stable"] and s["status"] == "completed"
+    assert s["particles"] == 2 * 25 * 17
+    # acoustic impact: rho0 c0 U behind the shock, with the start-up overshoot of first contact
+    assert 1.1 < s["peak_pressure_nondim"] < 1.6, s["peak_pressure_nondim"]
+    assert 0.5 < s["max_pressure_nondim"] < 0.8, s["max_pressure_nondim"]
+
+
+def test_mirror_symmetry_about_x0(coarse):
+    out, s = coarse
+    with h5py.File(out / "particles.h5", "r") as f:
+        last = f["snapshots"][sorted(f["snapshots"])[-1]]
+        x, p = last["position"][()], last["pressure"][()]
+    n = len(p) // 2  # particle k of the right jet is the mirror image of particle k of the left
+    scale = s["pressure_reference"]
+    assert np.max(np.abs(p[:n] - p[n:])) < 1e-9 * scale
+    np.testing.assert_allclose(x[:n, 0], -x[n:, 0], atol=1e-12)
+    np.testing.assert_allclose(x[:n, 1], x[n:, 1], atol=1e-12)
+    assert abs(s["total_momentum"][0]) < 1e-9 and abs(s["total_momentum"][1]) < 1e-9
+
+
+def test_total_momentum_conserved_for_asymmetric_motion():
+    """The pair forces are antisymmetric (P*_ij = P*_ji, grad_i W_ij = -grad_j W_ji), with and
+    without MUSCL, so sum m v is conserved for any velocity field."""
+    from jet_impact import JetImpact
+    from taichi_sph.solver import Solver
+    args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.02, c0=20.0, h_factor=2.0, beta="zhang",
+                                 eta=3.0, muscl=True, cfl=0.25)
+    cfg, x, v, rho, kind = JetImpact().build(args)
+    rng = np.random.default_rng(7)
+    v = v * np.array([1.3, 1.0]) + 0.2 * rng.standard_normal(v.shape)  # unequal jets, swirl
+    solver = Solver(cfg, x, v, rho, kind)
+    solver.initialize()
+    m0 = solver.particles.v.to_numpy().sum(axis=0)
+    code, msg = solver.advance(0.02)
+    assert code == 0, msg
+    m1 = solver.particles.v.to_numpy().sum(axis=0)
+    assert solver.steps > 20
+    np.testing.assert_allclose(m1, m0, atol=1e-10 * np.abs(v).sum())
+
+
+def test_pictures_and_axis_profile(coarse):
+    out, s = coarse
+    pngs = sorted(out.glob("pressure_*.png"))
+    assert len(pngs) == s["snapshots"] == 7  # t = 0, 0.005, ..., 0.03
+    first, last = imageio.imread(pngs[0]), imageio.imread(pngs[-1])
+    assert first.shape == last.shape and first.ndim == 3
+    gif = imageio.mimread(out / "pressure.gif")
+    assert len(gif) == len(pngs)
+    t, xs, p = np.loadtxt(out / "axis_pressure.csv", delimiter=",", skiprows=1).T
+    assert len(np.unique(t)) == 7
+    at_end = t == t.max()
+    assert np.all(np.diff(xs[at_end]) >= 0)
+    # at t_end the two shocks stand symmetric about x = 0, about c0 t = 0.6 m out (less the inflow)
+    x_peak = np.abs(xs[at_end][np.argmax(p[at_end])])
+    assert 0.35 < x_peak < 0.7, x_peak
+
+
+def test_guard_trips_and_keeps_snapshots(tmp_path):
+    out = tmp_path / "unstable"
+    proc = run_script("scenes/jet_impact.py", "--dp", "0.02", "--cfl", "8", "--t-end", "0.3",
+                      "--beta", "new", "--out", str(out), "--quiet", "--no-pictures")
+    assert proc.returncode == 3
+    assert "Traceback" not in proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "unstable at t =" in lines[0] and "step" in lines[0], proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["stable"] is False and s["status"] == "unstable" and s["reason"]
+    assert s["time_reached"] < 0.3
+    with h5py.File(out / "particles.h5", "r") as f:
+        snaps = sorted(f["snapshots"])
+        assert len(snaps) == s["snapshots"] >= 2
+        times = [f["snapshots"][k].attrs["time"] for k in snaps]
+        assert times == sorted(times) and times[-1] <= s["time_reached"]
+        for k in snaps:
+            assert np.all(np.isfinite(f["snapshots"][k]["pressure"][()]))

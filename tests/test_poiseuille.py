@@ -1,0 +1,96 @@
+"""Poiseuille flow at Re = 1000: regression of the scene and its outputs."""
+import json
+import os
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import run_script
+
+DP = 0.04  # coarse: 10 x 25 fluid particles, about a second of CPU each
+
+
+def _run(tmp_path_factory, name, *argv):
+    out = tmp_path_factory.mktemp(name)
+    proc = run_script("scenes/poiseuille.py", "--dp", str(DP), "--t-end", "1", "--out", str(out),
+                      "--quiet", "--no-pictures", *argv)
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "summary.json") as f:
+        return out, json.load(f)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    return {b: _run(tmp_path_factory, b, "--beta", b) for b in ("c0", "zhang", "new")}
+
+
+def test_error_ordering_c0_zhang_new(runs):
+    l2 = {b: s["l2_error"] for b, (_, s) in runs.items()}
+    assert l2["c0"] > 10 * l2["zhang"], l2
+    assert l2["zhang"] > 2 * l2["new"], l2
+    assert l2["new"] < 2e-3, l2
+
+
+def test_muscl_reduces_the_plain_solver_error(runs, tmp_path_factory):
+    _, s = _run(tmp_path_factory, "c0_muscl", "--beta", "c0", "--muscl")
+    assert s["l2_error"] < runs["c0"][1]["l2_error"] / 3
+
+
+def test_summary_and_outputs(runs):
+    out, s = runs["new"]
+    for key in ("scene", "dp", "beta", "eta", "muscl", "c0", "precision", "arch", "particles",
+                "fluid_particles", "steps", "t_end", "wall_seconds", "particle_steps_per_second",
+                "stable", "l2_error", "linf_error"):
+        assert key in s, key
+    assert s["stable"] is True and s["status"] == "completed"
+    assert s["fluid_particles"] == 10 * 25 and s["particles"] == 10 * (25 + 2 * 4)
+    assert s["linf_error"] >= s["l2_error"] > 0
+    prof = np.loadtxt(out / "error_profile.csv", delimiter=",", skiprows=1)
+    assert prof.shape == (250, 4)
+    assert np.all(np.diff(prof[:, 0]) >= 0)  # sorted by y
+    y, u, u_exact, err = prof.T
+    np.testing.assert_allclose(u_exact, 4 * y * (1 - y), rtol=1e-8)  # CSV keeps 10 digits
+    np.testing.assert_allclose(err, u - u_exact, atol=1e-9)
+    assert abs(np.sqrt(np.mean(err ** 2)) - s["l2_error"]) < 1e-6
+    with h5py.File(out / "particles.h5", "r") as f:
+        snaps = sorted(f["snapshots"].keys())
+        assert len(snaps) == s["snapshots"] == 11  # t = 0, 0.1, ..., 1
+        last = f["snapshots"][snaps[-1]]
+        assert abs(last.attrs["time"] - 1.0) < 1e-12
+        assert last["position"].shape == (330, 2)
+        np.testing.assert_array_equal(last["id"][()], np.arange(330))
+    assert (out / "particles.xmf").read_text().count("<Grid Name=\"t") == 11
+
+
+def test_f32_runs_and_agrees(tmp_path_factory, runs):
+    _, s = _run(tmp_path_factory, "f32", "--beta", "new", "--precision", "f32")
+    assert s["precision"] == "f32" and s["stable"]
+    assert s["l2_error"] < 2 * runs["new"][1]["l2_error"] + 1e-4
+
+
+def test_cuda_request_without_cuda_is_recorded(tmp_path):
+    out = tmp_path / "cuda"
+    proc = run_script("scenes/poiseuille.py", "--dp", "0.04", "--t-end", "0.01", "--arch", "cuda",
+                      "--out", str(out), "--quiet", "--no-pictures")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["arch_requested"] == "cuda"
+    if s["arch"] != "cuda":  # no CUDA here: a plain warning, and the arch that really ran
+        assert s["arch"] == "cpu"
+        assert "warning: arch cuda is not available" in proc.stderr
+
+
+def test_beta_statistics_profile(tmp_path):
+    out = tmp_path / "stats"
+    proc = run_script("scenes/poiseuille.py", "--dp", "0.04", "--t-end", "0.05", "--beta", "new",
+                      "--beta-stats", "--out", str(out), "--quiet", "--no-pictures")
+    assert proc.returncode == 0, proc.stderr
+    y, lo, hi, mean, pairs = np.loadtxt(out / "beta_profile.csv", delimiter=",", skiprows=1).T
+    assert np.all(lo <= mean + 1e-15) and np.all(mean <= hi + 1e-15)
+    # beta_new = min(U_l^2, U_r^2)/c0 <= u_max^2/c0 = 0.1 in this flow, and zero on approaching pairs
+    assert hi.max() <= 0.1 + 1e-3 and lo.min() == 0.0
+    # beta_new follows the velocity profile: largest at the centre, smallest at the walls
+    centre = np.abs(y - 0.5) < 0.1
+    wall = (y < 0.1) | (y > 0.9)
+    assert hi[centre].mean() > 5 * hi[wall].mean()
