@@ -47,6 +47,8 @@ def common_parser(prog, description, defaults):
     p.add_argument("--vmin", type=_number, default=None, help="colour range of the pictures (low end)")
     p.add_argument("--vmax", type=_number, default=None, help="colour range of the pictures (high end)")
     p.add_argument("--no-pictures", action="store_true", help="skip the PNG/GIF pictures")
+    p.add_argument("--threads", type=int, default=None,
+                   help="CPU threads Taichi may use (default: all cores)")
     p.add_argument("--quiet", action="store_true", help="print only errors")
     return p
 
@@ -64,6 +66,8 @@ def check_common(args):
     for name in ("c0", "cfl", "h_factor", "snapshot_every"):
         if not getattr(args, name) > 0:
             raise ConfigError(f"--{name.replace('_', '-')} must be positive, got {getattr(args, name):g}")
+    if args.threads is not None and args.threads < 1:
+        raise ConfigError(f"--threads must be at least 1, got {args.threads}")
     if args.vmin is not None and args.vmax is not None and not args.vmin < args.vmax:
         raise ConfigError("--vmin must be below --vmax")
 

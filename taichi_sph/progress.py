@@ -4,8 +4,9 @@ import time
 
 
 class Progress:
-    def __init__(self, t_end, enabled=True, stream=sys.stderr):
+    def __init__(self, t_end, enabled=True, stream=sys.stderr, unit="s"):
         self.t_end = max(t_end, 1e-30)
+        self.unit = unit
         self.enabled = enabled
         self.stream = stream
         self.tty = getattr(stream, "isatty", lambda: False)()
@@ -25,8 +26,11 @@ class Progress:
         rate = steps / elapsed if elapsed > 0 else 0.0
         left = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
         bar = "#" * int(30 * frac)
-        line = (f"[{bar:<30}] t = {t:.4g}/{self.t_end:.4g} s  {steps} steps  "
-                f"{rate:.0f} steps/s  {left:.0f} s left")
+        if self.unit == "s":
+            line = (f"[{bar:<30}] t = {t:.4g}/{self.t_end:.4g} s  {steps} steps  "
+                    f"{rate:.0f} steps/s  {left:.0f} s left")
+        else:
+            line = f"[{bar:<30}] {t:g}/{self.t_end:g} {self.unit}  {elapsed:.0f} s elapsed  {left:.0f} s left"
         if self.tty:
             self.stream.write("\r" + line)
         else:

@@ -70,7 +70,8 @@ def run(scene, argv=None):
     args, (cfg, x, v, rho, kind) = parse(scene, argv)
     prog = f"{scene.name}.py"
     t_wall0 = time.perf_counter()
-    arch = backend.init(args.arch, args.precision, quiet=args.quiet)
+    extra = {"cpu_max_num_threads": args.threads} if args.threads else {}
+    arch = backend.init(args.arch, args.precision, quiet=args.quiet, **extra)
     from .solver import Solver  # after ti.init: the solver allocates fields
     if not args.no_pictures:
         from . import render

@@ -1,0 +1,59 @@
+"""The study runner: resume, failures recorded, results table, Dask hand-off."""
+import csv
+import json
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tools"))
+import study  # noqa: E402
+
+GOOD = study.spec("poiseuille", 0.04, "new", t_end=0.005)
+BAD = study.spec("poiseuille", 0.3, "new", t_end=0.005)  # too coarse: the scene refuses it
+
+
+def test_run_ids_are_unique_in_every_matrix():
+    for mode in ("smoke", "quick", "full"):
+        ids = [study.run_id(s) for s in study.build_matrix(mode)]
+        assert len(ids) == len(set(ids)), mode
+
+
+def test_resume_and_failure_recorded(tmp_path, monkeypatch):
+    root = tmp_path / "study"
+    rows = study.run_matrix([GOOD, BAD], str(root), workers=2, quiet=True)
+    assert [r["status"] for r in rows] == ["completed", "failed"]
+    assert rows[0]["l2_error"] > 0 and rows[0]["steps"] > 0
+    assert rows[1]["exit_code"] == 2 and "too coarse" in rows[1]["reason"]
+    assert json.loads((root / study.run_id(BAD) / "failure.json").read_text())["status"] == "failed"
+    with open(root / "results.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [r["status"] for r in table] == ["completed", "failed"]
+    assert len(json.loads((root / "results.json").read_text())) == 2
+
+    calls = []
+    monkeypatch.setattr(study, "run_one", lambda *a, **k: calls.append(a) or {})
+    again = study.run_matrix([GOOD, BAD], str(root), workers=2, quiet=True)
+    assert calls == [], "a finished sweep must run nothing new"
+    assert [r["status"] for r in again] == ["completed", "failed"]
+    assert again[0]["l2_error"] == rows[0]["l2_error"]
+
+
+def test_interrupted_run_is_redone(tmp_path):
+    root = tmp_path / "study"
+    folder = root / study.run_id(GOOD)
+    folder.mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps({"status": "interrupted"}))
+    assert study.finished_result(str(folder)) is None
+    rows = study.run_matrix([GOOD], str(root), workers=1, quiet=True)
+    assert rows[0]["status"] == "completed"
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        rows = study.run_matrix([GOOD, BAD], str(tmp_path / "dask"), dask=cluster.scheduler_address,
+                                quiet=True)
+    assert [r["status"] for r in rows] == ["completed", "failed"]
+    assert (tmp_path / "dask" / study.run_id(GOOD) / "summary.json").exists()

@@ -1,0 +1,247 @@
+#!/usr/bin/env python3
+"""Study runner: a matrix of runs (scene x beta x MUSCL x dp x eta x c0 ...), each in its own
+folder through the scene scripts, in parallel worker processes, resumable.
+
+    python tools/study.py --matrix quick --out runs/study          # local pool
+    python tools/study.py --matrix quick --out runs/study --dask tcp://host:8786
+
+A run whose folder holds a finished `summary.json` (completed or unstable) is not redone; a
+run that failed (non-zero exit without a summary, or an error) is recorded in `failure.json`
+and not retried unless --retry-failed. Results gather into results.csv and results.json.
+"""
+import argparse
+import concurrent.futures as cf
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from taichi_sph.progress import Progress  # noqa: E402
+
+FINISHED = ("completed", "unstable")
+SPEC_KEYS = ("scene", "dp", "t_end", "beta", "eta", "muscl", "c0", "speed", "cfl", "pictures", "beta_stats")
+RESULT_KEYS = ("status", "stable", "reason", "exit_code", "l2_error", "linf_error", "max_pressure_nondim",
+               "peak_pressure_nondim", "peak_time", "time_reached", "particles", "fluid_particles", "steps",
+               "wall_seconds", "compile_seconds", "compute_seconds", "particle_steps_per_second", "arch",
+               "precision", "threads")
+
+
+def spec(scene, dp, beta, *, t_end, muscl=False, eta=3.0, c0=None, speed=None, cfl=None,
+         pictures=False, beta_stats=False, groups=()):
+    """One run of the matrix; `groups` tags the studies that use it."""
+    return {"scene": scene, "dp": dp, "t_end": t_end, "beta": beta, "eta": eta, "muscl": muscl,
+            "c0": c0, "speed": speed, "cfl": cfl, "pictures": pictures, "beta_stats": beta_stats,
+            "groups": list(groups)}
+
+
+def run_id(s):
+    """Folder name of a run: readable and unique for its parameters."""
+    parts = [s["scene"], f"dp{s['dp']:g}", s["beta"]]
+    if s["beta"] == "zhang":
+        parts.append(f"eta{s['eta']:g}")
+    parts.append("muscl" if s["muscl"] else "fo")
+    for key in ("c0", "speed", "cfl"):
+        if s.get(key) is not None:
+            parts.append(f"{key}{s[key]:g}")
+    parts.append(f"t{s['t_end']:g}")
+    return "_".join(parts)
+
+
+def command(s, out_dir, threads):
+    cmd = [sys.executable, os.path.join(ROOT, "scenes", f"{s['scene']}.py"), "--dp", repr(s["dp"]),
+           "--t-end", repr(s["t_end"]), "--beta", s["beta"], "--eta", repr(s["eta"]),
+           "--out", out_dir, "--quiet", "--threads", str(threads)]
+    if s["muscl"]:
+        cmd.append("--muscl")
+    for key in ("c0", "speed", "cfl"):
+        if s.get(key) is not None:
+            cmd += [f"--{key}", repr(s[key])]
+    if not s.get("pictures"):
+        cmd.append("--no-pictures")
+    if s.get("beta_stats"):
+        cmd.append("--beta-stats")
+    if s["scene"] == "jet_impact":  # one snapshot a millisecond is plenty for the studies
+        cmd += ["--snapshot-every", repr(max(s["t_end"] / 6, 1e-4) if s.get("pictures") else s["t_end"])]
+    return cmd
+
+
+def _read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def finished_result(out_dir, retry_failed=False):
+    """The recorded result of a run folder, or None if the run must (re)run."""
+    summary = _read_json(os.path.join(out_dir, "summary.json"))
+    if summary and summary.get("status") in FINISHED:
+        return summary
+    failure = _read_json(os.path.join(out_dir, "failure.json"))
+    if failure and not retry_failed:
+        return failure
+    return None
+
+
+def run_one(s, root, threads=1, timeout=None):
+    """Runs one spec (in this process's machine); returns its result row. Safe to call from a
+    Dask worker: it only needs this file, the scenes and the package."""
+    out_dir = os.path.join(root, run_id(s))
+    os.makedirs(out_dir, exist_ok=True)
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(command(s, out_dir, threads), capture_output=True, text=True, timeout=timeout)
+        code, err = proc.returncode, proc.stderr
+    except subprocess.TimeoutExpired:
+        code, err = -1, f"timed out after {timeout} s"
+    summary = _read_json(os.path.join(out_dir, "summary.json"))
+    if summary is None or summary.get("status") not in FINISHED:
+        lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+        summary = {"status": "failed", "stable": None, "exit_code": code,
+                   "reason": lines[-1] if lines else f"exit code {code}",
+                   "wall_seconds": time.perf_counter() - t0}
+        with open(os.path.join(out_dir, "failure.json"), "w") as f:
+            json.dump(summary, f, indent=2)
+    else:
+        summary["exit_code"] = code
+        stale = os.path.join(out_dir, "failure.json")
+        if os.path.exists(stale):
+            os.remove(stale)
+    return row(s, summary, out_dir, root)
+
+
+def row(s, summary, out_dir, root):
+    r = {k: s.get(k) for k in SPEC_KEYS}
+    r["groups"] = " ".join(s.get("groups", ()))
+    r["id"] = run_id(s)
+    r["folder"] = os.path.relpath(out_dir, root)
+    for k in RESULT_KEYS:
+        r[k] = summary.get(k)
+    if r["c0"] is None:
+        r["c0"] = summary.get("c0")
+    return r
+
+
+def default_workers(threads):
+    return max(1, (os.cpu_count() or 1) // threads)
+
+
+def run_matrix(specs, root, workers=None, threads=1, retry_failed=False, dask=None, quiet=False,
+               timeout=None):
+    """Runs what is not finished yet; returns the rows of all specs, in matrix order."""
+    os.makedirs(root, exist_ok=True)
+    rows, todo = {}, []
+    for i, s in enumerate(specs):
+        out_dir = os.path.join(root, run_id(s))
+        done = finished_result(out_dir, retry_failed)
+        if done is not None:
+            rows[i] = row(s, done, out_dir, root)
+        else:
+            todo.append(i)
+    if not quiet:
+        print(f"study: {len(specs)} runs, {len(specs) - len(todo)} already done, {len(todo)} to run "
+              f"({'dask ' + dask if dask else f'{workers or default_workers(threads)} workers x {threads} threads'})",
+              file=sys.stderr)
+    progress = Progress(len(todo), enabled=not quiet and bool(todo), unit="runs")
+    if todo:
+        if dask:
+            from distributed import Client, as_completed
+            with Client(dask) as client:
+                futures = {client.submit(run_one, specs[i], os.path.abspath(root), threads, timeout,
+                                         pure=False): i for i in todo}
+                for n, fut in enumerate(as_completed(futures), 1):
+                    rows[futures[fut]] = fut.result()
+                    progress.update(n, n)
+        else:
+            with cf.ThreadPoolExecutor(workers or default_workers(threads)) as pool:
+                futures = {pool.submit(run_one, specs[i], root, threads, timeout): i for i in todo}
+                for n, fut in enumerate(cf.as_completed(futures), 1):
+                    rows[futures[fut]] = fut.result()
+                    progress.update(n, n)
+        progress.close(len(todo), len(todo))
+    ordered = [rows[i] for i in range(len(specs))]
+    write_results(ordered, root)
+    return ordered
+
+
+def write_results(rows, root):
+    with open(os.path.join(root, "results.json"), "w") as f:
+        json.dump(rows, f, indent=1)
+    keys = ["id", "groups", *SPEC_KEYS, *RESULT_KEYS, "folder"]
+    with open(os.path.join(root, "results.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+# ------------------------------------------------------------------ the paper's study matrix
+BETAS = ("c0", "zhang", "new")
+
+
+def build_matrix(mode="quick"):
+    """The runs behind every figure of the report. quick: coarse resolutions and short jets
+    (minutes on 2 cores); full: the paper's resolutions (dp down to H/200, jets at 0.005 m)."""
+    if mode == "smoke":  # a handful of tiny runs for the test suite
+        p_dps, jet_dp, stab_dp, stab_t = (0.04,), 0.04, 0.04, 0.02
+        etas, stab_etas = (), (1.0,)
+    elif mode == "quick":
+        p_dps, jet_dp, stab_dp, stab_t = (0.04, 0.02, 0.01), 0.02, 0.04, 0.3
+        etas, stab_etas = (0.1, 1.0, 10.0), (0.1, 0.3, 1.0, 3.0, 10.0)
+    elif mode == "full":
+        p_dps, jet_dp, stab_dp, stab_t = (0.04, 0.02, 0.01, 0.005), 0.005, 0.01, 0.3
+        etas, stab_etas = (0.1, 1.0, 10.0), (0.1, 0.3, 1.0, 3.0, 10.0)
+    else:
+        raise ValueError(f"unknown matrix {mode!r}")
+    profile_dp = min(p_dps) if mode != "full" else 0.01  # the paper's figures use dp = 0.01
+    specs = []
+    for dp in p_dps:
+        for muscl in (False, True):
+            for beta in BETAS:
+                groups = ["convergence", "cost", "speed_error"]
+                if dp == profile_dp:
+                    groups.append("profiles")
+                specs.append(spec("poiseuille", dp, beta, t_end=1.0, muscl=muscl, beta_stats=beta != "c0",
+                                  groups=groups))
+            for eta in etas:
+                specs.append(spec("poiseuille", dp, "zhang", t_end=1.0, muscl=muscl, eta=eta,
+                                  groups=["eta", "speed_error"]))
+    for muscl in (False, True):
+        for beta in BETAS:
+            specs.append(spec("jet_impact", jet_dp, beta, t_end=0.03, muscl=muscl, pictures=True,
+                              groups=["jets", "cost"]))
+    for case, extra in (("stability", {}), ("stability_hard", {"speed": 5.0, "c0": 50.0})):
+        for muscl in (False, True):
+            for eta in stab_etas:
+                specs.append(spec("jet_impact", stab_dp, "zhang", t_end=stab_t, muscl=muscl, eta=eta,
+                                  groups=[case], **extra))
+            specs.append(spec("jet_impact", stab_dp, "new", t_end=stab_t, muscl=muscl, groups=[case], **extra))
+    return specs
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    p.add_argument("--matrix", choices=("smoke", "quick", "full"), default="quick")
+    p.add_argument("--out", default="runs/study")
+    p.add_argument("--workers", type=int, default=None, help="parallel runs (default: cores / threads)")
+    p.add_argument("--threads", type=int, default=1, help="Taichi CPU threads of each run")
+    p.add_argument("--dask", default=None, help="address of a Dask scheduler to hand the runs to")
+    p.add_argument("--retry-failed", action="store_true")
+    p.add_argument("--timeout", type=float, default=None, help="seconds one run may take")
+    p.add_argument("--quiet", action="store_true")
+    args = p.parse_args(argv)
+    rows = run_matrix(build_matrix(args.matrix), args.out, args.workers, args.threads, args.retry_failed,
+                      args.dask, args.quiet, args.timeout)
+    bad = [r for r in rows if r["status"] == "failed"]
+    if not args.quiet:
+        print(f"study: {len(rows)} runs in {args.out}/results.csv; {len(bad)} failed", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
