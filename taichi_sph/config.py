@@ -5,6 +5,9 @@ from dataclasses import asdict, dataclass, field
 from .riemann import BETA_KINDS
 
 
+INTEGRATORS = ("midpoint", "verlet")
+
+
 class ConfigError(ValueError):
     """Bad input: reported as one line and a non-zero exit by the scene scripts."""
 
@@ -25,6 +28,7 @@ class SolverConfig:
     wall_velocity: tuple = (0.0, 0.0)
     periodic_x: bool = False
     cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
+    integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two)
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     extra: dict = field(default_factory=dict)
@@ -49,6 +53,8 @@ class SolverConfig:
         positive("density_band", self.density_band)
         if self.beta not in BETA_KINDS:
             raise ConfigError(f"unknown beta {self.beta!r}; choose one of {', '.join(BETA_KINDS)}")
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError(f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}")
         if not (math.isfinite(self.eta) and self.eta >= 0):
             raise ConfigError(f"eta must be a non-negative number, got {self.eta!r}")
         if not (math.isfinite(self.nu) and self.nu >= 0):

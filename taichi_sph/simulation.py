@@ -58,7 +58,7 @@ def _clear_stale(out_dir):
 def _base_summary(scene, args, cfg, arch, solver):
     return {
         "scene": scene.name, "dp": cfg.dp, "beta": cfg.beta, "eta": cfg.eta, "muscl": cfg.muscl,
-        "c0": cfg.c0, "cfl": cfg.cfl, "h_factor": cfg.h_factor, "precision": args.precision,
+        "c0": cfg.c0, "cfl": cfg.cfl, "integrator": cfg.integrator, "h_factor": cfg.h_factor, "precision": args.precision,
         "arch": arch, "arch_requested": args.arch, "particles": solver.n,
         "fluid_particles": solver.n_fluid, "t_end": args.t_end,
         "taichi_version": backend.taichi_version(), "taichi_sph_version": __version__,

@@ -1,14 +1,21 @@
-"""Riemann WCSPH solver: pair physics, rates and the time integrator.
+"""Riemann WCSPH solver: pair physics, rates and the time integrators.
 
-One step of the integrator (a position-Verlet / kick-drift-kick scheme with the density
-staggered like the positions, second order; SPEC §1):
-    x^{n+1/2}   = x^n + dt/2 v^n,          rho^{n+1/2} = rho^n + dt/2 (drho/dt)^n
-    bin, p = c0^2 (rho - rho0), wall states, [MUSCL gradients]
-    v^{n+1}     = v^n + dt a(x^{n+1/2}, rho^{n+1/2}, v^n)                 (eq. 4)
+Two second-order integrators (SPEC §1), chosen with SolverConfig.integrator:
+
+midpoint (default): a leapfrog whose rates are evaluated once a step, at the midpoint,
+by one fused pair loop (continuity and momentum from the same Riemann solution):
+    x^h = x^n + dt/2 v^n,  v^h = v^n + dt/2 a^{n-1/2},  rho^h = rho^n + dt/2 (drho/dt)^{n-1/2}
+    bin at x^h; p = c0^2 (rho^h - rho0); wall states; [MUSCL gradients]
+    a, drho/dt from (x^h, v^h, rho^h)                                   (eqs. 3, 4)
+    v^{n+1} = v^n + dt a,  rho^{n+1} = rho^n + dt drho/dt,  x^{n+1} = x^h + dt/2 v^{n+1}
+
+verlet: position Verlet with the density staggered like the positions, two pair loops:
+    x^h = x^n + dt/2 v^n,  rho^h = rho^n + dt/2 (drho/dt)^n
+    bin; p; wall states; [MUSCL gradients]; v^{n+1} = v^n + dt a(x^h, rho^h, v^n)
     wall states and [MUSCL velocity gradients] with v^{n+1}
-    rho^{n+1}   = rho^{n+1/2} + dt/2 (drho/dt)(x^{n+1/2}, v^{n+1})        (eq. 3)
-    x^{n+1}     = x^{n+1/2} + dt/2 v^{n+1}
-Both pair loops of a step see the same positions, so one binning a step serves both.
+    rho^{n+1} = rho^h + dt/2 (drho/dt)(x^h, v^{n+1}),  x^{n+1} = x^h + dt/2 v^{n+1}
+
+Both see one set of positions a step, so one binning serves the whole step.
 """
 import math
 import time
@@ -35,6 +42,7 @@ STATUS_TEXT = {
 GradAcc = ti.types.struct(moment=ti.types.matrix(2, 2, float), grad_p=ti.types.vector(2, float),
                           grad_v=ti.types.matrix(2, 2, float))
 WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=ti.types.vector(2, float), vw=ti.types.vector(2, float))
+RateAcc = ti.types.struct(a=ti.types.vector(2, float), d=float)
 BetaAcc = ti.types.struct(lo=float, hi=float, total=float, count=ti.i32)
 
 
@@ -46,8 +54,12 @@ class Solver:
         self.n = len(kind)
         self.n_fluid = int(np.sum(kind == FLUID))
         self.has_walls = bool(np.any(kind == WALL))
-        self.particles = Particles(self.n, muscl=cfg.muscl)
+        self.midpoint = cfg.integrator == "midpoint"
+        self.particles = Particles(self.n, muscl=cfg.muscl, midpoint_states=self.midpoint)
         self.particles.load(x, v, rho, kind)
+        # the velocity and density the pair loops read (the mid-step states for midpoint)
+        self.vel = self.particles.v_mid if self.midpoint else self.particles.v
+        self.dens = self.particles.rho_mid if self.midpoint else self.particles.rho
         self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi,
                              SUPPORT_FACTOR * cfg.h, periodic_x=cfg.periodic_x)
         # compile-time constants of the kernels
@@ -77,10 +89,10 @@ class Solver:
         self.steps = 0
         self.dt = 0.0
         self.dt_first = None
-        # binning: drift + bin + sort + permute + EOS; momentum: forces + kick;
-        # continuity: density rates + the closing half steps
+        # binning: drift + bin + sort + permute + EOS; verlet: momentum = forces + kick,
+        # continuity = density rates + closing half steps; midpoint: rates = fused loop + step
         self.phase_seconds = {"binning": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
-                              "continuity": 0.0, "guard": 0.0}
+                              "continuity": 0.0, "rates": 0.0, "guard": 0.0}
         self.timed = False  # when True, phases are synchronised and timed (benchmarks)
 
     # ================================================================ pair physics
@@ -88,12 +100,12 @@ class Solver:
     def _pair_states(self, i, j, r_ij, r):
         """Left/right states of the pair's Riemann problem, first order or MUSCL."""
         P = self.particles
-        v_l, v_r = P.v[i], P.v[j]
+        v_l, v_r = self.vel[i], self.vel[j]
         p_l, p_r = P.p[i], P.p[j]
         if ti.static(self.muscl):
             r_ji = -r_ij
             p_l, p_r = reconstruct_pair_scalar(P.p[i], P.p[j], P.grad_p[i], P.grad_p[j], r_ji)
-            v_l, v_r = reconstruct_pair_vector(P.v[i], P.v[j], P.grad_v[i], P.grad_v[j], r_ji)
+            v_l, v_r = reconstruct_pair_vector(v_l, v_r, P.grad_v[i], P.grad_v[j], r_ji)
         e_ij = -r_ij / r
         return e_ij, v_l, v_r, p_l, p_r
 
@@ -101,26 +113,42 @@ class Solver:
     def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
         P = self.particles
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        rho_i, rho_j = P.rho[i], P.rho[j]
+        rho_i, rho_j = self.dens[i], self.dens[j]
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += self._momentum_term(i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
+
+    @ti.func
+    def _momentum_term(self, i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
         u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
         beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
-        grad_w = kernel_gradient(r_ij, r, self.h)
-        acc += -2.0 * self.mass * p_star / (rho_i * rho_j) * grad_w  # eq. (4)
+        a = -2.0 * self.mass * p_star / (rho_i * rho_j) * grad_w  # eq. (4)
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
-            acc += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w)
-                    / (rho_i * rho_j * (r * r + 0.01 * self.h * self.h))) * (P.v[i] - P.v[j])
+            a += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w)
+                  / (rho_i * rho_j * (r * r + 0.01 * self.h * self.h))) * (self.vel[i] - self.vel[j])
+        return a
 
     @ti.func
-    def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
-        P = self.particles
-        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        rho_i, rho_j = P.rho[i], P.rho[j]
+    def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
         u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
         u_star = riemann.interface_velocity(rho_i, rho_j, u_l, u_r, p_l, p_r, self.c0)
         v_star = riemann.interface_vector_velocity(rho_i, rho_j, v_l, v_r, u_star, e_ij)
+        return 2.0 * rho_i * self.mass / rho_j * (self.vel[i] - v_star).dot(grad_w)  # eq. (3)
+
+    @ti.func
+    def _fused_task(self, i, j, r_ij, r, acc: ti.template()):
+        """Momentum and continuity of one pair from the same interface state."""
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        rho_i, rho_j = self.dens[i], self.dens[j]
         grad_w = kernel_gradient(r_ij, r, self.h)
-        acc += 2.0 * rho_i * self.mass / rho_j * (P.v[i] - v_star).dot(grad_w)  # eq. (3)
+        acc.a += self._momentum_term(i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
+        acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
+
+    @ti.func
+    def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
     def _gradient_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -128,16 +156,15 @@ class Solver:
         sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
         P = self.particles
         grad_w = kernel_gradient(r_ij, r, self.h)
-        vol_j = self.mass / P.rho[j]
+        vol_j = self.mass / self.dens[j]
         acc.moment += vol_j * (-r_ij).outer_product(grad_w)
         acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
-        acc.grad_v += vol_j * (P.v[j] - P.v[i]).outer_product(grad_w)
+        acc.grad_v += vol_j * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func
     def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
-        P = self.particles
         grad_w = kernel_gradient(r_ij, r, self.h)
-        acc += self.mass / P.rho[j] * (P.v[j] - P.v[i]).outer_product(grad_w)
+        acc += self.mass / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func
     def _wall_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -146,8 +173,8 @@ class Solver:
             w = wendland_c2(r, self.h)
             acc.w += w
             acc.pw += P.p[j] * w
-            acc.rho_r_w += P.rho[j] * r_ij * w  # r_wf = r_w - r_f
-            acc.vw += P.v[j] * w
+            acc.rho_r_w += self.dens[j] * r_ij * w  # r_wf = r_w - r_f
+            acc.vw += self.vel[j] * w
 
     @ti.func
     def _beta_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -166,13 +193,17 @@ class Solver:
         P = self.particles
         for i in range(self.n):
             if P.kind[i] == FLUID:
-                P.rho[i] += half_dt * P.drho[i]
+                if ti.static(self.midpoint):  # predicted mid-step states
+                    P.rho_mid[i] = P.rho[i] + half_dt * P.drho[i]
+                    P.v_mid[i] = P.v[i] + half_dt * P.acc[i]
+                else:
+                    P.rho[i] += half_dt * P.drho[i]
                 P.x[i] = self._drifted(P.x[i], P.v[i], half_dt)
         self.grid.bin_loops()
         P.permute_loops(self.grid.order)
         for i in range(self.n):
             if P.kind[i] == FLUID:
-                P.p[i] = self.c0 * self.c0 * (P.rho[i] - self.rho0)  # linear EOS
+                P.p[i] = self.c0 * self.c0 * (self.dens[i] - self.rho0)  # linear EOS
 
     @ti.func
     def _drifted(self, x, v, half_dt):
@@ -191,8 +222,8 @@ class Solver:
                 self.grid.for_each_neighbour(i, self._wall_task, acc)
                 p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.g, ti.Vector.zero(float, 2))
                 P.p[i] = p_w
-                P.rho[i] = boundary.wall_density(p_w, self.rho0, self.c0)
-                P.v[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.v_wall)
+                self.dens[i] = boundary.wall_density(p_w, self.rho0, self.c0)
+                self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.v_wall)
 
     @ti.kernel
     def _gradients(self):
@@ -250,6 +281,22 @@ class Solver:
                 P.x[i] = self._drifted(P.x[i], P.v[i], half_dt)
 
     @ti.kernel
+    def _fused_rates_and_update(self, dt: float):
+        """Midpoint integrator: both rates in one pair loop, then the full step."""
+        P = self.particles
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                acc = RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
+                self.grid.for_each_neighbour(i, self._fused_task, acc)
+                P.acc[i] = acc.a + self.g
+                P.drho[i] = acc.d
+        for i in range(self.n):
+            if P.kind[i] == FLUID:
+                P.v[i] += dt * P.acc[i]
+                P.rho[i] += dt * P.drho[i]
+                P.x[i] = self._drifted(P.x[i], P.v[i], 0.5 * dt)
+
+    @ti.kernel
     def _collect_beta(self):
         P = self.particles
         for i in range(self.n):
@@ -298,7 +345,7 @@ class Solver:
             fn()
 
     def _forces(self, dt):
-        """Momentum equation at the current positions, then the kick v += dt a."""
+        """verlet: momentum equation at the current positions, then the kick v += dt a."""
         if self.has_walls:
             self._phase("walls", self._wall_states)
         if self.muscl:
@@ -306,20 +353,33 @@ class Solver:
         self._phase("momentum", lambda: self._momentum_and_kick(dt))
 
     def _density_rates(self, half_dt):
-        """drho/dt at the current positions with the current velocities, then the density
-        and position half steps."""
+        """verlet: drho/dt with the new velocities, then the closing half steps."""
         if self.has_walls:
             self._phase("walls", self._wall_states)
         if self.muscl:
             self._phase("gradients", self._velocity_gradients)
         self._phase("continuity", lambda: self._continuity_and_finish(half_dt))
 
+    def _midpoint_rates(self, dt):
+        """midpoint: wall states, gradients and both rates at the mid-step state, then the step."""
+        if self.has_walls:
+            self._phase("walls", self._wall_states)
+        if self.muscl:
+            self._phase("gradients", self._gradients)
+        self._phase("rates", lambda: self._fused_rates_and_update(dt))
+
+    def _advance_one(self, dt):
+        self._phase("binning", lambda: self._start_stage(0.5 * dt))
+        if self.midpoint:
+            self._midpoint_rates(dt)
+        else:
+            self._forces(dt)
+            self._density_rates(0.5 * dt)
+
     def initialize(self):
-        """Binning, pressure and rates at t = 0 (zero-length steps), so that the first half
-        step of the density is consistent; compiles every kernel outside the timed loop."""
-        self._phase("binning", lambda: self._start_stage(0.0))
-        self._forces(0.0)
-        self._density_rates(0.0)
+        """Binning, pressure and rates at t = 0 (a zero-length step), so that the first
+        predicted states are consistent; compiles every kernel outside the timed loop."""
+        self._advance_one(0.0)
         return self.check()
 
     def check(self):
@@ -355,10 +415,7 @@ class Solver:
         return dt
 
     def step(self, dt):
-        half = 0.5 * dt
-        self._phase("binning", lambda: self._start_stage(half))
-        self._forces(dt)
-        self._density_rates(half)
+        self._advance_one(dt)
         self.time += dt
         self.steps += 1
         self.dt = dt
