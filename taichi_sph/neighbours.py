@@ -8,7 +8,7 @@ Pipeline of `CellGrid.bin()` (all in Taichi kernels):
   4. stable pass: each cell's slice of `order` is sorted by particle index, so the order,
      and every sum over neighbours, is the same from run to run (SPEC §2a).
 The caller then permutes its particle data by `order` so that a cell's particles are
-contiguous: cells (cx-1..cx+1) of one row are then one contiguous index range.
+contiguous: the cells (cx-reach..cx+reach) of one row are then one contiguous index range.
 
 Nothing is ever truncated: there is no per-cell capacity. A particle outside the grid is
 counted in `outside` (and placed in the nearest cell so no memory is touched out of
@@ -23,22 +23,27 @@ SCAN_BLOCK = 256  # cells per block of the prefix sum
 
 @ti.data_oriented
 class CellGrid:
-    def __init__(self, positions, lo, hi, support, periodic_x=False):
+    def __init__(self, positions, lo, hi, support, periodic_x=False, reach=2):
         """positions: the particles' Vector field; lo, hi: corners of the region covered;
-        support: kernel support radius (cells are at least this wide)."""
+        support: kernel support radius. Cells are at least support/reach wide and a particle
+        scans (2 reach + 1)^2 cells: reach 2 scans about 30 % fewer candidates than reach 1."""
         self.x = positions
         self.n = positions.shape[0]
         self.lo = (float(lo[0]), float(lo[1]))
         self.size = (float(hi[0] - lo[0]), float(hi[1] - lo[1]))
         self.support = float(support)
         self.periodic_x = bool(periodic_x)
+        self.reach = int(reach)
+        if self.reach < 1:
+            raise ValueError("neighbour grid: reach must be at least 1")
         if self.size[0] <= 0 or self.size[1] <= 0:
             raise ValueError("neighbour grid: empty region")
         if self.periodic_x and self.size[0] < 2.0 * support:
             raise ValueError(
                 f"periodic length {self.size[0]:g} is shorter than two kernel supports ({2 * support:g})")
-        self.nx = max(1, int(math.floor(self.size[0] / support)))
-        self.ny = max(1, int(math.floor(self.size[1] / support)))
+        cell_min = support / self.reach
+        self.nx = max(1, int(math.floor(self.size[0] / cell_min)))
+        self.ny = max(1, int(math.floor(self.size[1] / cell_min)))
         self.cell_w = (self.size[0] / self.nx, self.size[1] / self.ny)
         self.n_cells = self.nx * self.ny
         if self.n_cells > 50_000_000:
@@ -147,25 +152,26 @@ class CellGrid:
         permuted by the last `bin()`'s order."""
         xi = self.x[i]
         cc = self.cell_coords(xi)
-        for dy in ti.static(range(-1, 2)):
+        R = ti.static(self.reach)
+        for dy in ti.static(range(-R, R + 1)):
             cy = cc[1] + dy
             if cy >= 0 and cy < self.ny:
                 row = cy * self.nx
-                if ti.static(self.periodic_x and self.nx < 3):
+                if ti.static(self.periodic_x and self.nx < 2 * R + 1):  # the row holds every cell once
                     self._visit(i, xi, self.cell_start[row], self.cell_start[row + self.nx], task, acc)
                 elif ti.static(self.periodic_x):
-                    lo = cc[0] - 1
-                    hi = cc[0] + 1
-                    if lo < 0:  # wrapped left neighbour cell
-                        self._visit(i, xi, self.cell_start[row + self.nx - 1], self.cell_start[row + self.nx], task, acc)
+                    lo = cc[0] - R
+                    hi = cc[0] + R
+                    if lo < 0:  # cells wrapped from the right end of the row
+                        self._visit(i, xi, self.cell_start[row + self.nx + lo], self.cell_start[row + self.nx], task, acc)
                         lo = 0
-                    if hi >= self.nx:  # wrapped right neighbour cell
-                        self._visit(i, xi, self.cell_start[row], self.cell_start[row + 1], task, acc)
+                    if hi >= self.nx:  # cells wrapped from the left end of the row
+                        self._visit(i, xi, self.cell_start[row], self.cell_start[row + hi - self.nx + 1], task, acc)
                         hi = self.nx - 1
                     self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
                 else:
-                    lo = ti.max(cc[0] - 1, 0)
-                    hi = ti.min(cc[0] + 1, self.nx - 1)
+                    lo = ti.max(cc[0] - R, 0)
+                    hi = ti.min(cc[0] + R, self.nx - 1)
                     self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
 
     @ti.kernel

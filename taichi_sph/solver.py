@@ -39,17 +39,17 @@ STATUS_TEXT = {
     DT_COLLAPSE: "time step collapsed",
 }
 
-GradAcc = ti.types.struct(moment=ti.types.matrix(2, 2, float), grad_p=ti.types.vector(2, float),
-                          grad_v=ti.types.matrix(2, 2, float))
-WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=ti.types.vector(2, float), vw=ti.types.vector(2, float))
-RateAcc = ti.types.struct(a=ti.types.vector(2, float), d=float)
-BetaAcc = ti.types.struct(lo=float, hi=float, total=float, count=ti.i32)
-
-
 @ti.data_oriented
 class Solver:
     def __init__(self, cfg: SolverConfig, x, v, rho, kind):
         self.cfg = cfg.validate()
+        # accumulator types of the pair loops, made here so that `float` is the precision
+        # ti.init chose (a module-level type would freeze whatever was current at import)
+        vec, mat = ti.types.vector(2, float), ti.types.matrix(2, 2, float)
+        self.GradAcc = ti.types.struct(moment=mat, grad_p=vec, grad_v=mat)
+        self.WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=vec, vw=vec)
+        self.RateAcc = ti.types.struct(a=vec, d=float)
+        self.BetaAcc = ti.types.struct(lo=float, hi=float, total=float, count=ti.i32)
         kind = np.asarray(kind, dtype=np.int32)
         self.n = len(kind)
         self.n_fluid = int(np.sum(kind == FLUID))
@@ -61,7 +61,7 @@ class Solver:
         self.vel = self.particles.v_mid if self.midpoint else self.particles.v
         self.dens = self.particles.rho_mid if self.midpoint else self.particles.rho
         self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi,
-                             SUPPORT_FACTOR * cfg.h, periodic_x=cfg.periodic_x)
+                             SUPPORT_FACTOR * cfg.h, periodic_x=cfg.periodic_x, reach=cfg.cell_reach)
         # compile-time constants of the kernels
         self.h = cfg.h
         self.c0 = float(cfg.c0)
@@ -218,7 +218,7 @@ class Solver:
         P = self.particles
         for i in range(self.n):
             if P.kind[i] == WALL:
-                acc = WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
+                acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
                 self.grid.for_each_neighbour(i, self._wall_task, acc)
                 p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.g, ti.Vector.zero(float, 2))
                 P.p[i] = p_w
@@ -232,8 +232,12 @@ class Solver:
             P.grad_p[i] = ti.Vector.zero(float, 2)
             P.grad_v[i] = ti.Matrix.zero(float, 2, 2)
             P.correction[i] = ti.Matrix.identity(float, 2)
+            if P.kind[i] == WALL:
+                # the hydrostatic gradient rho (g - a_w) that the wall extrapolation assumes, so
+                # that a fluid-wall pair is reconstructed consistently on both sides
+                P.grad_p[i] = self.dens[i] * self.g
             if P.kind[i] == FLUID:
-                acc = GradAcc(moment=ti.Matrix.zero(float, 2, 2), grad_p=ti.Vector.zero(float, 2),
+                acc = self.GradAcc(moment=ti.Matrix.zero(float, 2, 2), grad_p=ti.Vector.zero(float, 2),
                               grad_v=ti.Matrix.zero(float, 2, 2))
                 self.grid.for_each_neighbour(i, self._gradient_task, acc)
                 corr = ti.Matrix.identity(float, 2)
@@ -286,7 +290,7 @@ class Solver:
         P = self.particles
         for i in range(self.n):
             if P.kind[i] == FLUID:
-                acc = RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
+                acc = self.RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
                 self.grid.for_each_neighbour(i, self._fused_task, acc)
                 P.acc[i] = acc.a + self.g
                 P.drho[i] = acc.d
@@ -300,7 +304,7 @@ class Solver:
     def _collect_beta(self):
         P = self.particles
         for i in range(self.n):
-            acc = BetaAcc(lo=1e30, hi=-1e30, total=0.0, count=0)
+            acc = self.BetaAcc(lo=1e30, hi=-1e30, total=0.0, count=0)
             if P.kind[i] == FLUID:
                 self.grid.for_each_neighbour(i, self._beta_task, acc)
             self.beta_stats[i] = ti.Vector([acc.lo, acc.hi, acc.total, ti.cast(acc.count, float)])

@@ -78,10 +78,53 @@ def test_wall_density_inverts_the_eos():
         assert 30.0 ** 2 * (rho - 1000.0) == pytest.approx(p, rel=1e-9, abs=1e-9)
 
 
+# ------------------------------------------------------------------ wall states in the solver
+def test_solver_wall_states_static_configuration():
+    """Solver._wall_states against numpy for random fluid states, a slanted body force and a
+    moving wall (no-slip), non-periodic; f64 throughout (rtol 1e-12)."""
+    rng = np.random.default_rng(21)
+    dp, c0, rho0 = 0.02, 15.0, 1000.0
+    xs = (np.arange(12) + 0.5) * dp
+    fx, fy = [a.ravel() for a in np.meshgrid(xs, (np.arange(6) + 0.5) * dp)]
+    wx, wy = [a.ravel() for a in np.meshgrid(xs, -(np.arange(4) + 0.5) * dp)]
+    xf = np.column_stack([fx, fy]) + rng.uniform(-0.2 * dp, 0.2 * dp, (len(fx), 2))
+    xw = np.column_stack([wx, wy])
+    x = np.vstack([xf, xw])
+    kind = np.concatenate([np.full(len(fx), FLUID), np.full(len(wx), WALL)])
+    rho = np.where(kind == FLUID, rho0 * (1 + 0.01 * rng.uniform(-1, 1, len(x))) + 1e-7 * rng.standard_normal(len(x)), rho0)
+    v = np.where(kind[:, None] == FLUID, rng.normal(0, 0.3, (len(x), 2)), 0.0)
+    g = np.array([1.5, -9.81])
+    v_wall = np.array([0.4, 0.0])
+    cfg = SolverConfig(dp=dp, c0=c0, rho0=rho0, beta="c0", body_force=tuple(g), wall_velocity=tuple(v_wall),
+                       domain_lo=(-0.1, -0.2), domain_hi=(0.4, 0.3))
+    solver = Solver(cfg, x, v, rho, kind)
+    solver._start_stage(0.0)
+    solver._wall_states()
+    d = _state(solver, x)
+    f = d["fluid"]
+    rho_f, v_f = d["pair_density"][f], d["pair_velocity"][f]
+    np.testing.assert_allclose(rho_f, rho[d["id"][f]], rtol=1e-15)  # no time has passed
+    pf = c0 ** 2 * (rho_f - rho0)
+    np.testing.assert_allclose(d["pressure"][f], pf, rtol=0, atol=1e-9)
+    rwf = d["position"][~f][:, None, :] - d["position"][f][None, :, :]
+    r = np.linalg.norm(rwf, axis=2)
+    W = np.where(r < 2 * cfg.h, _wendland(r, cfg.h), 0.0)
+    sw = W.sum(axis=1)
+    seen = sw > 0
+    assert seen.sum() >= 3 * 12
+    pw = np.zeros(len(sw))
+    pw[seen] = ((W @ pf) + np.einsum("wf,f,wfa,a->w", W, rho_f, rwf, g))[seen] / sw[seen]
+    vw = np.tile(v_wall, (len(sw), 1))
+    vw[seen] = 2 * v_wall - (W @ v_f)[seen] / sw[seen][:, None]
+    np.testing.assert_allclose(d["pressure"][~f], pw, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(d["pair_velocity"][~f], vw, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(d["pair_density"][~f], rho0 + pw / c0 ** 2, rtol=1e-14)
+
+
 # ------------------------------------------------------------------ hydrostatic column
 DP = 0.025
 HF = 0.5          # fluid height [m]
-LX = 0.2          # periodic length [m] (= two kernel supports: the grid has nx = 2)
+LX = 0.2          # periodic length [m]: two kernel supports, the shortest the grid accepts
 G = 9.81
 RHO0 = 1000.0
 C0 = 20.0
@@ -105,8 +148,17 @@ def _column(muscl=False):
     return Solver(cfg, x, np.zeros_like(x), rho, kind), x
 
 
+def _pair_fields(solver):
+    """The density and velocity fields the pair loops (and the wall states) use: the mid-step
+    states of the midpoint integrator where the solver has them, else rho and v."""
+    P = solver.particles
+    return getattr(solver, "dens", P.rho), getattr(solver, "vel", P.v)
+
+
 def _state(solver, x0):
     d = solver.particles.to_numpy()
+    dens, vel = _pair_fields(solver)
+    d["pair_density"], d["pair_velocity"] = dens.to_numpy(), vel.to_numpy()
     d["x0"] = x0[d["id"]]  # initial position of each (permuted) particle
     d["fluid"] = d["kind"] == FLUID
     return d
@@ -126,7 +178,7 @@ def test_column_ran(column):
     solver, d = column
     assert solver.time == pytest.approx(T_END, rel=1e-12)
     assert solver.steps > 500  # dt = cfl h / c0 = 6.25e-4 s
-    assert solver.grid.nx == 2
+    assert solver.grid.periodic_x and solver.grid.size[0] == pytest.approx(LX)
     assert np.all(np.isfinite(d["pressure"]))
 
 
@@ -174,11 +226,14 @@ def test_wall_pressure_matches_hydrostatic_depth(column):
     assert first.sum() == int(round(LX / DP))
     err_first = np.max(np.abs(pw[first] - exact[first])) / SCALE
     assert err_first < 0.03, err_first  # measured 0.018
-    # all layers that reach the fluid
-    err_all = np.max(np.abs(pw - exact)) / SCALE
-    assert err_all < 0.03, err_all  # measured 0.020
+    # all layers within one support (4 dp) of the fluid's bottom row; the 4th layer, 4 dp below it,
+    # is out of reach of the fluid (it only matters through wall-wall pairs, which are never used)
+    reach = yw > 0.5 * DP - 4 * DP + 1e-9
+    assert reach.sum() == 3 * int(round(LX / DP))
+    err_all = np.max(np.abs(pw[reach] - exact[reach])) / SCALE
+    assert err_all < 0.03, err_all  # measured 0.020 (third layer)
     # the wall density is the inverse EOS of the wall pressure
-    np.testing.assert_allclose(d["density"][w], RHO0 + pw / C0 ** 2, rtol=1e-14)
+    np.testing.assert_allclose(d["pair_density"][w], RHO0 + pw / C0 ** 2, rtol=1e-14)
 
 
 def _wendland(r, h):
@@ -191,9 +246,10 @@ def test_wall_states_equal_adami_extrapolation(column):
     solver, _ = column
     solver._start_stage(0.0)  # re-bin at the current state (no drift) and apply the EOS
     solver._wall_states()
-    d = solver.particles.to_numpy()
-    f = d["kind"] == FLUID
+    d = _state(solver, np.zeros((solver.n, 2)))
+    f = d["fluid"]
     xf, xw = d["position"][f], d["position"][~f]
+    rho_f, v_f = d["pair_density"][f], d["pair_velocity"][f]
     h = solver.cfg.h
     rwf = xw[:, None, :] - xf[None, :, :]                     # r_w - r_f
     rwf[..., 0] -= LX * np.round(rwf[..., 0] / LX)
@@ -203,41 +259,47 @@ def test_wall_states_equal_adami_extrapolation(column):
     seen = sw > 0
     g = np.array([0.0, -G])
     pw = np.zeros(len(xw))
-    pw[seen] = (W @ d["pressure"][f] + np.einsum("wf,f,wfa,a->w", W, d["density"][f], rwf, g))[seen] / sw[seen]
+    pw[seen] = (W @ d["pressure"][f] + np.einsum("wf,f,wfa,a->w", W, rho_f, rwf, g))[seen] / sw[seen]
     assert seen.sum() >= 3 * int(round(LX / DP))
     np.testing.assert_allclose(d["pressure"][~f], pw, rtol=1e-10, atol=1e-9)
     vw = np.zeros((len(xw), 2))
-    vw[seen] = -(W @ d["velocity"][f])[seen] / sw[seen][:, None]
-    np.testing.assert_allclose(d["velocity"][~f], vw, rtol=1e-10, atol=1e-14)
-    np.testing.assert_allclose(d["density"][~f], RHO0 + pw / C0 ** 2, rtol=1e-13)
+    vw[seen] = -(W @ v_f)[seen] / sw[seen][:, None]
+    np.testing.assert_allclose(d["pair_velocity"][~f], vw, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(d["pair_density"][~f], RHO0 + pw / C0 ** 2, rtol=1e-13)
 
 
 # ------------------------------------------------------------------ hydrostatic column with MUSCL
-def test_muscl_column_at_rest_has_no_spurious_density_rate_at_the_wall():
-    """With MUSCL and exact (corrected) gradients, a fluid pair in a linear pressure field has
-    p_l = p_r, so the pressure term of U* vanishes and the interior and the free surface have
-    drho/dt ~ 1e-13. The rows next to the wall must not be worse than the first-order scheme
-    (|drho/dt| ~ 3 kg/m^3/s there)."""
-    solver, _ = _column(muscl=True)
+@pytest.fixture(scope="module")
+def muscl_column():
+    """The same column with MUSCL: the rates at rest (after initialize) and the state at T_END."""
+    solver, x0 = _column(muscl=True)
     code, msg = solver.initialize()
     assert code == OK, msg
-    d = solver.particles.to_numpy()
-    f = d["kind"] == FLUID
+    rest = _state(solver, x0)
+    rest["drho"] = solver.particles.drho.to_numpy()
+    code, msg = solver.advance(T_END)
+    assert code == OK, msg
+    return rest, _state(solver, x0)
+
+
+def test_muscl_column_at_rest_has_no_spurious_density_rate_at_the_wall(muscl_column):
+    """With MUSCL and exact (corrected) gradients, a fluid pair in a linear pressure field has
+    p_l = p_r, so the pressure term of U* vanishes: the interior and the free surface have
+    |drho/dt| ~ 1e-13. The rows next to the wall must not be much worse than the first-order scheme
+    (|drho/dt| = 3.1 kg/m^3/s there). Measured: 151.7 (row 0), 80.8 (row 1), 14.0 (row 2)."""
+    d, _ = muscl_column
+    f = d["fluid"]
     y = d["position"][:, 1]
-    drho = solver.particles.drho.to_numpy()
+    drho = d["drho"]
     mid = f & (y > 8 * DP) & (y < HF - 8 * DP)
     assert np.max(np.abs(drho[mid])) < 1e-6   # the MUSCL interior is exact
     near_wall = f & (y < 4 * DP)
     assert np.max(np.abs(drho[near_wall])) < 10.0, np.max(np.abs(drho[near_wall]))
 
 
-def test_muscl_column_wall_pressure_stays_hydrostatic():
-    solver, x0 = _column(muscl=True)
-    code, msg = solver.initialize()
-    assert code == OK, msg
-    code, msg = solver.advance(T_END)
-    assert code == OK, msg
-    d = _state(solver, x0)
+def test_muscl_column_wall_pressure_stays_hydrostatic(muscl_column):
+    """Same tolerances as the first-order column. Measured: RMS 0.018, bottom wall layer 0.055."""
+    _, d = muscl_column
     f = d["fluid"]
     p, y = d["pressure"], d["position"][:, 1]
     rms = np.sqrt(np.mean((p[f] - RHO0 * G * (HF - y[f])) ** 2)) / SCALE

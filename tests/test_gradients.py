@@ -23,6 +23,21 @@ def _w_dwdr(r, h):
     return dw
 
 
+def _pair_density(solver):
+    """The density field the pair loops read (the mid-step state of the midpoint integrator where
+    the solver has one, else rho)."""
+    return getattr(solver, "dens", solver.particles.rho)
+
+
+def _set_velocity(solver, v):
+    """Writes v into the velocity and, where the solver has one, the mid-step velocity the pair
+    loops read (they are equal after a zero-length start stage)."""
+    solver.particles.v.from_numpy(v)
+    vel = getattr(solver, "vel", solver.particles.v)
+    if vel is not solver.particles.v:
+        vel.from_numpy(v)
+
+
 @pytest.fixture(scope="module")
 def setup():
     rng = np.random.default_rng(12345)
@@ -41,9 +56,9 @@ def setup():
     p = P0 + x @ A_P
     v = V0 + x @ G_V.T
     P.p.from_numpy(p)
-    P.v.from_numpy(v)
+    _set_velocity(solver, v)
     solver._gradients()
-    out = dict(solver=solver, x=x, p=p, v=v, rho=P.rho.to_numpy(), h=cfg.h, mass=cfg.mass,
+    out = dict(solver=solver, x=x, p=p, v=v, rho=_pair_density(solver).to_numpy(), h=cfg.h, mass=cfg.mass,
                grad_p=P.grad_p.to_numpy(), grad_v=P.grad_v.to_numpy(), corr=P.correction.to_numpy())
     lo, hi = 0.5 * DP, (NB - 0.5) * DP  # lattice edges of the block
     margin = 4 * DP + 0.1 * DP
@@ -132,8 +147,8 @@ def test_velocity_gradient_pass_reuses_the_correction(setup):
     s = setup["solver"]
     G2 = np.array([[-0.3, 0.9], [0.2, -1.1]])
     v2 = np.array([0.5, 0.5]) + setup["x"] @ G2.T
-    s.particles.v.from_numpy(v2)
+    _set_velocity(s, v2)
     s._velocity_gradients()
     gv = s.particles.grad_v.to_numpy()[setup["interior"]]
     assert np.max(np.abs(gv - G2)) < 1e-8 * np.linalg.norm(G2)
-    s.particles.v.from_numpy(setup["v"])  # leave the module fixture's state as it was
+    _set_velocity(s, setup["v"])  # leave the module fixture's state as it was

@@ -1,4 +1,5 @@
 """Cell-linked list (taichi_sph/neighbours.py) against brute force in numpy."""
+import inspect
 import math
 
 import numpy as np
@@ -35,11 +36,24 @@ class Collector:
             grid.for_each_neighbour(i, self._task, visits)
 
 
-def make_grid(x, lo, hi, support, periodic=False):
+# cells are support/reach wide where the grid has a `reach` (cells scanned either side); test each
+HAS_REACH = "reach" in inspect.signature(CellGrid.__init__).parameters
+REACHES = [1, 2] if HAS_REACH else [1]
+
+
+def grid_kwargs(reach):
+    return {"reach": reach} if HAS_REACH else {}
+
+
+def expected_cells(size, support, reach):
+    return max(1, int(math.floor(size / (support / reach))))
+
+
+def make_grid(x, lo, hi, support, periodic=False, reach=1):
     x = np.asarray(x, dtype=np.float64)
     pos = ti.Vector.field(2, float, len(x))
     pos.from_numpy(x)
-    return pos, CellGrid(pos, lo, hi, support, periodic_x=periodic)
+    return pos, CellGrid(pos, lo, hi, support, periodic_x=periodic, **grid_kwargs(reach))
 
 
 def bin_and_permute(pos, grid, x):
@@ -94,15 +108,16 @@ def assert_same_sets(got, want):
 
 
 # ------------------------------------------------------------------ correctness
-def test_random_box_non_periodic_with_corner_particles():
+@pytest.mark.parametrize("reach", REACHES)
+def test_random_box_non_periodic_with_corner_particles(reach):
     rng = np.random.default_rng(0)
-    lo, hi, s = (0.0, 0.0), (1.05, 0.73), 0.1  # 10 x 7 cells, wider than the support
+    lo, hi, s = (0.0, 0.0), (1.05, 0.73), 0.1  # cells wider than support/reach
     x = rng.uniform(lo, hi, (600, 2))
     corners = np.array([[0.0, 0.0], [1.05, 0.73], [0.0, 0.73], [1.05, 0.0], [0.0, 0.3], [0.5, 0.0],
                         [0.02, 0.03], [1.04, 0.72], [1.05, 0.5], [0.4, 0.73], [0.05, 0.0]])
     x = np.vstack([corners, x])
-    pos, grid = make_grid(x, lo, hi, s)
-    assert (grid.nx, grid.ny) == (10, 7)
+    pos, grid = make_grid(x, lo, hi, s, reach=reach)
+    assert (grid.nx, grid.ny) == ({1: (10, 7), 2: (21, 14)}[reach])
     got, rijs, _ = grid_neighbours(pos, grid, x)
     want, d = brute_force(x, s)
     assert_same_sets(got, want)
@@ -112,14 +127,16 @@ def test_random_box_non_periodic_with_corner_particles():
     assert len(want[0]) > 0 and len(want[1]) > 0
 
 
-def test_periodic_wrap_neighbours():
+@pytest.mark.parametrize("reach", REACHES)
+def test_periodic_wrap_neighbours(reach):
     rng = np.random.default_rng(1)
     lo, hi, s = (0.0, 0.0), (1.0, 0.5), 0.1
     L = hi[0] - lo[0]
     x = rng.uniform(lo, hi, (400, 2))
     special = np.array([[0.01, 0.25], [0.97, 0.25], [0.0, 0.1], [0.95, 0.12], [0.999, 0.4], [0.03, 0.42]])
     x = np.vstack([special, x])
-    pos, grid = make_grid(x, lo, hi, s, periodic=True)
+    pos, grid = make_grid(x, lo, hi, s, periodic=True, reach=reach)
+    assert grid.nx == 10 * reach
     got, rijs, _ = grid_neighbours(pos, grid, x)
     want, d = brute_force(x, s, period=L)
     assert_same_sets(got, want)
@@ -134,16 +151,22 @@ def test_periodic_wrap_neighbours():
     assert n_wrap > 50
 
 
-@pytest.mark.parametrize("length_factor, nx", [(2.0, 2), (2.05, 2), (2.95, 2), (3.1, 3)])
-def test_periodic_short_lengths_count_each_neighbour_once(length_factor, nx):
+SHORT = [(f, 1) for f in (2.0, 2.05, 3.1)] + [(f, 2) for f in (2.05, 2.95, 3.1) if 2 in REACHES]
+
+
+@pytest.mark.parametrize("length_factor, reach", SHORT)
+def test_periodic_short_lengths_count_each_neighbour_once(length_factor, reach):
+    """Periodic lengths of 2 to 3 supports: few cells in x (reach 1: nx = 2, 2, 3; reach 2:
+    nx = 4, 5, 6), where the wrapped cells would overlap the direct ones if visited naively."""
     rng = np.random.default_rng(2)
     s = 0.1
     L = length_factor * s
     lo, hi = (0.0, 0.0), (L, 0.6)
     x = rng.uniform(lo, hi, (300, 2))
     x = np.vstack([[[0.0, 0.3], [L * 0.999, 0.3], [0.5 * L, 0.3]], x])
-    pos, grid = make_grid(x, lo, hi, s, periodic=True)
-    assert grid.nx == nx
+    pos, grid = make_grid(x, lo, hi, s, periodic=True, reach=reach)
+    assert grid.nx == expected_cells(L, s, reach)
+    assert grid.nx == {1: {2.0: 2, 2.05: 2, 2.95: 2, 3.1: 3}, 2: {2.0: 4, 2.05: 4, 2.95: 5, 3.1: 6}}[reach][length_factor]
     got, rijs, _ = grid_neighbours(pos, grid, x)  # asserts no neighbour is visited twice
     want, d = brute_force(x, s, period=L)
     assert_same_sets(got, want)
@@ -151,12 +174,13 @@ def test_periodic_short_lengths_count_each_neighbour_once(length_factor, nx):
     assert_rij(rijs, d, 1e-14)
 
 
-def test_count_neighbours_matches_brute_force():
+@pytest.mark.parametrize("reach", REACHES)
+def test_count_neighbours_matches_brute_force(reach):
     rng = np.random.default_rng(3)
     for periodic in (False, True):
         lo, hi, s = (-0.3, 0.2), (0.9, 1.0), 0.07
         x = rng.uniform(lo, hi, (500, 2))
-        pos, grid = make_grid(x, lo, hi, s, periodic=periodic)
+        pos, grid = make_grid(x, lo, hi, s, periodic=periodic, reach=reach)
         order = bin_and_permute(pos, grid, x)
         out = ti.field(ti.i32, len(x))
         grid.count_neighbours(out)
@@ -261,5 +285,8 @@ def test_rejects_bad_regions():
         CellGrid(pos, (0.0, 0.0), (0.0, 1.0), 0.1)
     with pytest.raises(ValueError):
         CellGrid(pos, (0.0, 0.0), (0.19, 1.0), 0.1, periodic_x=True)
-    g = CellGrid(pos, (0.0, 0.0), (0.2, 1.0), 0.1, periodic_x=True)
+    g = CellGrid(pos, (0.0, 0.0), (0.2, 1.0), 0.1, periodic_x=True, **grid_kwargs(1))
     assert g.nx == 2 and math.isclose(g.cell_w[0], 0.1)
+    if HAS_REACH:
+        with pytest.raises(ValueError):
+            CellGrid(pos, (0.0, 0.0), (1.0, 1.0), 0.1, reach=0)
