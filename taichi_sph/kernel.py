@@ -9,7 +9,7 @@ SUPPORT_FACTOR = 2.0  # kernel support radius = 2 h
 @ti.func
 def wendland_c2(r, h):
     """W(r, h) = 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h <= 2."""
-    q = r / h
+    q = r * (1.0 / h)
     w = 0.0
     if q < 2.0:
         t = 1.0 - 0.5 * q
@@ -20,7 +20,7 @@ def wendland_c2(r, h):
 @ti.func
 def wendland_c2_dwdr(r, h):
     """dW/dr = -7/(4 pi h^2) * 5 q (1 - q/2)^3 / h (always <= 0)."""
-    q = r / h
+    q = r * (1.0 / h)
     dw = 0.0
     if q < 2.0:
         t = 1.0 - 0.5 * q
@@ -33,5 +33,5 @@ def kernel_gradient(r_ij, r, h):
     """grad_i W_ij for r_ij = r_i - r_j: dW/dr * r_ij / r. It points from i towards j."""
     g = ti.Vector.zero(float, 2)
     if r > 0.0:
-        g = wendland_c2_dwdr(r, h) / r * r_ij
+        g = wendland_c2_dwdr(r, h) * (1.0 / r) * r_ij
     return g

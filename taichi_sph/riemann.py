@@ -55,22 +55,22 @@ def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta):
 @ti.func
 def interface_velocity(rho_l, rho_r, u_l, u_r, p_l, p_r, c0):
     """Paper eq. (1): U* = (rho_l U_l + rho_r U_r)/(rho_l + rho_r) + (P_l - P_r)/(c0 (rho_l + rho_r))."""
-    rho_sum = rho_l + rho_r
-    return (rho_l * u_l + rho_r * u_r) / rho_sum + (p_l - p_r) / (c0 * rho_sum)
+    inv_sum = 1.0 / (rho_l + rho_r)  # one reciprocal, shared by the compiler across eqs 1, 2
+    return (rho_l * u_l + rho_r * u_r + (p_l - p_r) / c0) * inv_sum
 
 
 @ti.func
 def interface_pressure(rho_l, rho_r, u_l, u_r, p_l, p_r, beta):
     """Paper eq. (2): P* = (rho_l P_r + rho_r P_l)/(rho_l + rho_r) + beta rho_l rho_r (U_l - U_r)/(rho_l + rho_r)."""
-    rho_sum = rho_l + rho_r
-    return (rho_l * p_r + rho_r * p_l) / rho_sum + beta * rho_l * rho_r * (u_l - u_r) / rho_sum
+    inv_sum = 1.0 / (rho_l + rho_r)
+    return (rho_l * p_r + rho_r * p_l + beta * rho_l * rho_r * (u_l - u_r)) * inv_sum
 
 
 @ti.func
 def interface_vector_velocity(rho_l, rho_r, v_l, v_r, u_star, e_ij):
     """V* = U* e_ij + (v_bar - U_bar e_ij): the normal part from the Riemann problem,
     the tangential part the density-weighted average (text after paper eq. 4)."""
-    rho_sum = rho_l + rho_r
-    v_bar = (rho_l * v_l + rho_r * v_r) / rho_sum
+    inv_sum = 1.0 / (rho_l + rho_r)
+    v_bar = (rho_l * v_l + rho_r * v_r) * inv_sum
     u_bar = v_bar.dot(e_ij)
     return u_star * e_ij + (v_bar - u_bar * e_ij)

@@ -96,6 +96,8 @@ class Solver:
         self.timed = False  # when True, phases are synchronised and timed (benchmarks)
 
     # ================================================================ pair physics
+    # The pair terms leave out the factors of particle i (1/rho_i in eq. 4 and the viscous
+    # term, rho_i in eq. 3); the kernels apply them once after the sum over neighbours.
     @ti.func
     def _pair_states(self, i, j, r_ij, r):
         """Left/right states of the pair's Riemann problem, first order or MUSCL."""
@@ -106,34 +108,41 @@ class Solver:
             r_ji = -r_ij
             p_l, p_r = reconstruct_pair_scalar(P.p[i], P.p[j], P.grad_p[i], P.grad_p[j], r_ji)
             v_l, v_r = reconstruct_pair_vector(v_l, v_r, P.grad_v[i], P.grad_v[j], r_ji)
-        e_ij = -r_ij / r
+        e_ij = -r_ij * (1.0 / r)
         return e_ij, v_l, v_r, p_l, p_r
 
     @ti.func
-    def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
-        P = self.particles
-        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        rho_i, rho_j = self.dens[i], self.dens[j]
-        grad_w = kernel_gradient(r_ij, r, self.h)
-        acc += self._momentum_term(i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
-
-    @ti.func
     def _momentum_term(self, i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
+        """rho_i * (dv_i/dt) of the pair: eq. (4) and the Morris viscous term."""
         u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
         beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
-        a = -2.0 * self.mass * p_star / (rho_i * rho_j) * grad_w  # eq. (4)
+        inv_rho_j = 1.0 / rho_j
+        a = (-2.0 * self.mass * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
-            a += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w)
-                  / (rho_i * rho_j * (r * r + 0.01 * self.h * self.h))) * (self.vel[i] - self.vel[j])
+            a += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w) * inv_rho_j
+                  / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
         return a
 
     @ti.func
     def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
+        """(drho_i/dt) / rho_i of the pair: eq. (3)."""
         u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
         u_star = riemann.interface_velocity(rho_i, rho_j, u_l, u_r, p_l, p_r, self.c0)
         v_star = riemann.interface_vector_velocity(rho_i, rho_j, v_l, v_r, u_star, e_ij)
-        return 2.0 * rho_i * self.mass / rho_j * (self.vel[i] - v_star).dot(grad_w)  # eq. (3)
+        return 2.0 * self.mass * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
+
+    @ti.func
+    def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += self._momentum_term(i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
+
+    @ti.func
+    def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        grad_w = kernel_gradient(r_ij, r, self.h)
+        acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
     def _fused_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -145,18 +154,12 @@ class Solver:
         acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
 
     @ti.func
-    def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
-        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient(r_ij, r, self.h)
-        acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
-
-    @ti.func
     def _gradient_task(self, i, j, r_ij, r, acc: ti.template()):
         """Difference-form gradients sum_j V_j (phi_j - phi_i) grad W and the moment matrix
         sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
         P = self.particles
         grad_w = kernel_gradient(r_ij, r, self.h)
-        vol_j = self.mass / self.dens[j]
+        vol_j = self.mass * (1.0 / self.dens[j])
         acc.moment += vol_j * (-r_ij).outer_product(grad_w)
         acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
         acc.grad_v += vol_j * (self.vel[j] - self.vel[i]).outer_product(grad_w)
@@ -264,7 +267,7 @@ class Solver:
             if P.kind[i] == FLUID:
                 a = ti.Vector.zero(float, 2)
                 self.grid.for_each_neighbour(i, self._momentum_task, a)
-                P.acc[i] = a + self.g
+                P.acc[i] = a / self.dens[i] + self.g
             else:
                 P.acc[i] = ti.Vector.zero(float, 2)
         for i in range(self.n):  # kick, once every particle has its acceleration
@@ -278,7 +281,7 @@ class Solver:
             d = 0.0
             if P.kind[i] == FLUID:
                 self.grid.for_each_neighbour(i, self._continuity_task, d)
-            P.drho[i] = d
+            P.drho[i] = d * self.dens[i]
         for i in range(self.n):  # density and position half steps to the end of the step
             if P.kind[i] == FLUID:
                 P.rho[i] += half_dt * P.drho[i]
@@ -292,8 +295,8 @@ class Solver:
             if P.kind[i] == FLUID:
                 acc = self.RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
                 self.grid.for_each_neighbour(i, self._fused_task, acc)
-                P.acc[i] = acc.a + self.g
-                P.drho[i] = acc.d
+                P.acc[i] = acc.a / self.dens[i] + self.g
+                P.drho[i] = acc.d * self.dens[i]
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 P.v[i] += dt * P.acc[i]

@@ -1,0 +1,370 @@
+#!/usr/bin/env python3
+"""Speed benchmark of taichi_sph (SPEC §6), optionally against the straightforward baseline.
+
+Jets and Poiseuille, f32/f64, MUSCL off/on; --baseline runs tools/baseline_solver.py on the
+same jets side by side and prints the speed-up (package / baseline particle-steps/s).
+
+    python tools/bench.py --quick --baseline               # ~10k and ~53k jets, f64, 3 repeats
+    python tools/bench.py --baseline --json runs/bench/full.json
+    python tools/bench.py --quick --compare runs/bench/old.json
+
+Every measurement is a FRESH process (`bench.py --worker '<json>'`, one ti.init each); a
+repeat is another such process, run after every other configuration has had its turn, and
+the table shows the median and the min-max over the repeats. In each process:
+  compile     first initialize() + first step (Taichi's offline cache, if warm, shortens it);
+  neighbours  counted once right after initialize() (package: solver.grid.count_neighbours);
+  warm-up     a few untimed steps;
+  timed       jets: advance() to --t-end (at most --max-steps steps); Poiseuille: --steps
+              steps through advance(); ti.sync() at both ends. particle-steps/s = n*steps/s;
+  pairs/s     neighbours of the fluid particles x pair-loop passes a step x steps / s. Package passes are counted, not assumed:
+              the calls a step of solver._phase(name) in the phase window, names in PAIR_PHASES
+              (one pass over the fluid's neighbours each; "walls": one over the walls'); the
+              baseline: 2 evaluations x (1 fused loop + 1 gradient loop with MUSCL);
+  phases      package only: a separate window of --phase-steps steps with solver.timed = True
+              (each phase synchronised), in % of their sum; output: seconds to write one
+              snapshot through io.SnapshotWriter;
+  memory      ru_maxrss of the process; bytes/particle of the Taichi fields found in
+              vars(solver), vars(solver.particles), vars(solver.grid).
+"""
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import types
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+for p in (ROOT, os.path.join(ROOT, "scenes"), os.path.join(ROOT, "tools")):
+    sys.path.insert(0, p)
+
+JET_SIZES = (0.0115, 0.005, 0.0025, 0.00115)  # 10092, 53200, 213600, 1009200 particles
+QUICK_JET_SIZES = (0.0115, 0.005)
+POISEUILLE_SIZES = (0.01, 0.005)               # 4320, 16640 particles (with walls)
+PAIR_PHASES = ("gradients", "momentum", "continuity", "rates")  # each call: one pass over the fluid's pairs
+SHORT = {"binning": "bin", "walls": "wall", "gradients": "grad", "momentum": "mom", "continuity": "cont"}
+MARK = "BENCH_JSON "
+KEY = ("scene", "solver", "dp", "precision", "muscl")
+
+
+# ============================================================== worker (one process)
+def field_bytes(f):
+    import numpy as np
+    from taichi.lang import matrix, struct, util
+    if isinstance(f, struct.StructField):
+        return sum(field_bytes(g) for g in f.field_dict.values())
+    per = np.dtype(util.to_numpy_type(f.dtype)).itemsize * (f.n * f.m if isinstance(f, matrix.MatrixField) else 1)
+    return per * int(np.prod(f.shape))
+
+
+def taichi_field_bytes(*objects):
+    from taichi.lang.field import Field
+    seen, total = set(), 0
+    stack = [vars(o) for o in objects if o is not None]
+    while stack:
+        for value in list(stack.pop().values()):
+            items = value.values() if isinstance(value, dict) else value if isinstance(value, (list, tuple)) else [value]
+            for f in items:
+                if isinstance(f, Field) and id(f) not in seen:
+                    seen.add(id(f))
+                    total += field_bytes(f)
+    return total
+
+
+def build(c):
+    if c["scene"] == "jets":
+        from jet_impact import JetImpact
+        scene, c0 = JetImpact(), 20.0
+    else:
+        from poiseuille import Poiseuille
+        scene, c0 = Poiseuille(), 10.0
+    args = types.SimpleNamespace(dp=c["dp"], speed=1.0, t_end=c["t_end"], c0=c0, h_factor=2.0, beta=c["beta"],
+                                 eta=3.0, muscl=c["muscl"], cfl=0.25, beta_stats=False)
+    if c.get("integrator"):
+        args.integrator = c["integrator"]
+    return scene.build(args)
+
+
+def worker(c):
+    import numpy as np
+    from taichi_sph import backend
+    extra = {"cpu_max_num_threads": c["threads"]} if c.get("threads") else {}
+    arch = backend.init(c["arch"], c["precision"], quiet=True, **extra)
+    import taichi as ti
+    cfg, x, v, rho, kind = build(c)
+    base = c["solver"] == "baseline"
+    if base:
+        from baseline_solver import BaselineSolver as Solver
+    else:
+        from taichi_sph.solver import Solver
+    s = Solver(cfg, x, v, rho, kind)
+    r = {"arch": arch, "particles": s.n, "offline_cache": bool(ti.lang.impl.current_cfg().offline_cache),
+         "integrator": "predictor-corrector" if base else getattr(cfg, "integrator", "verlet")}
+
+    def advance(t):
+        out = s.advance(t)
+        if not base and out[0] != 0:
+            raise RuntimeError(f"unstable: {out[1]}")
+
+    t0 = time.perf_counter()
+    s.initialize()
+    ti.sync()
+    compile_s = time.perf_counter() - t0
+    if base:
+        counts, is_wall = s.count_neighbours(), np.zeros(s.n, dtype=bool)
+    else:
+        cnt = ti.field(ti.i32, s.n)
+        s.grid.count_neighbours(cnt)
+        counts, is_wall = cnt.to_numpy(), s.particles.kind.to_numpy() != 0
+    wall_sum, counts = int(counts[is_wall].sum()), counts[~is_wall]
+    r["mean_neighbours"] = float(counts.mean())
+    t0 = time.perf_counter()
+    advance(s.time + s.time_step())  # the first step compiles what initialize() did not
+    ti.sync()
+    r["compile_seconds"] = compile_s + time.perf_counter() - t0
+    for _ in range(c["warmup"]):
+        advance(s.time + s.time_step())
+    ti.sync()
+    steps0 = s.steps
+    t0 = time.perf_counter()
+    if c["scene"] == "jets":
+        advance(min(c["t_end"], s.time + c["max_steps"] * s.time_step()))
+    else:
+        advance(s.time + c["poiseuille_steps"] * s.time_step())
+    ti.sync()
+    sec = time.perf_counter() - t0
+    steps = s.steps - steps0
+    r.update(steps=steps, seconds=sec, time_reached=s.time, particle_steps_per_s=s.n * steps / sec)
+    if c["scene"] == "jets":  # sanity: the same flow in both solvers (p from the density)
+        rho_end = s.particles_numpy()["density"] if base else s.particles.rho.to_numpy()
+        r["max_pressure_nondim"] = float(np.max(cfg.c0 ** 2 * (rho_end - cfg.rho0)) / (cfg.rho0 * cfg.c0))
+    passes, wall_passes = 2 * (1 + c["muscl"]), 0.0
+    if not base:
+        for k in s.phase_seconds:
+            s.phase_seconds[k] = 0.0
+        calls, phase = {}, getattr(s, "_phase", None)
+        if phase is not None:
+            def counting(name, fn):
+                calls[name] = calls.get(name, 0) + 1
+                return phase(name, fn)
+            s._phase = counting
+        s.timed = True
+        k0 = s.steps
+        advance(s.time + c["phase_steps"] * s.time_step())
+        s.timed = False
+        s.__dict__.pop("_phase", None)
+        nk = max(1, s.steps - k0)
+        r["phase_seconds_per_step"] = {k: t / nk for k, t in s.phase_seconds.items()}
+        r["phase_calls_per_step"] = {k: n / nk for k, n in calls.items()}
+        if not calls:  # no _phase to count: one pass for each pair phase that took time
+            calls = {k: nk for k, t in s.phase_seconds.items() if t > 0}
+        passes = sum(calls.get(k, 0) for k in PAIR_PHASES) / nk
+        wall_passes = calls.get("walls", 0) / nk
+        from taichi_sph import io
+        with tempfile.TemporaryDirectory() as tmp:
+            writer = io.SnapshotWriter(tmp)
+            t0 = time.perf_counter()
+            writer.write(s.time, s.steps, s.particles.to_numpy())
+            r["output_seconds_per_snapshot"] = time.perf_counter() - t0
+        fb = taichi_field_bytes(s, s.particles, s.grid)
+    else:
+        fb = taichi_field_bytes(s)
+    pairs_per_step = int(counts.sum()) * passes + wall_sum * wall_passes
+    r.update(pair_passes=passes, pairs_per_step=pairs_per_step, pairs_per_s=pairs_per_step * steps / sec)
+    r["field_bytes_per_particle"] = fb / s.n
+    r["rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return r
+
+
+# ============================================================== driver
+def machine():
+    model = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "")
+    except OSError:
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"platform": platform.platform(), "cpu": model or platform.processor(), "cores": cores,
+            "python": platform.python_version(), "load_average": list(os.getloadavg())}
+
+
+def run_worker(c, timeout):
+    try:
+        proc = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", json.dumps(c)],
+                              capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timed out after {timeout} s"}
+    for line in proc.stdout.splitlines():
+        if line.startswith(MARK):
+            return json.loads(line[len(MARK):])
+    return {"error": f"exit {proc.returncode}: {(proc.stderr.strip().splitlines() or ['?'])[-1]}"}
+
+
+def configs(a):
+    jets = a.sizes or (QUICK_JET_SIZES if a.quick else JET_SIZES)
+    pois = a.poiseuille_sizes if a.poiseuille_sizes is not None else POISEUILLE_SIZES
+    common = {"beta": a.beta, "integrator": a.integrator, "arch": a.arch, "threads": a.threads, "warmup": a.warmup,
+              "phase_steps": a.phase_steps, "max_steps": a.max_steps, "poiseuille_steps": a.steps}
+    out = []
+    for prec in a.precision:
+        for m in a.muscl:
+            for dp in jets if "jets" in a.scenes else ():
+                for solver in ("package", "baseline") if a.baseline else ("package",):
+                    out.append(dict(common, scene="jets", solver=solver, dp=dp, precision=prec,
+                                    muscl=m == "on", t_end=a.t_end))
+            for dp in pois if "poiseuille" in a.scenes else ():
+                out.append(dict(common, scene="poiseuille", solver="package", dp=dp, precision=prec,
+                                muscl=m == "on", t_end=1.0))
+    return out
+
+
+def key(r):
+    return "/".join(str(r[k]) if k != "muscl" else ("muscl" if r[k] else "fo") for k in KEY)
+
+
+def summarize(runs):
+    groups = {}
+    for r in runs:
+        groups.setdefault(key(r), []).append(r)
+    results = {}
+    for k, rs in groups.items():
+        ok = [r for r in rs if "error" not in r]
+        res = {f: rs[0][f] for f in KEY}
+        res["repeats"], res["errors"] = len(ok), [r["error"] for r in rs if "error" in r]
+        if ok:
+            pss = [r["particle_steps_per_s"] for r in ok]
+            res.update(particle_steps_per_s=statistics.median(pss), pss_min=min(pss), pss_max=max(pss))
+            for f in ("particles", "steps", "mean_neighbours", "pair_passes", "integrator"):
+                res[f] = ok[0][f]
+            for f in ("pairs_per_s", "compile_seconds", "rss_bytes", "field_bytes_per_particle",
+                      "output_seconds_per_snapshot", "max_pressure_nondim"):
+                if f in ok[0]:
+                    res[f] = statistics.median(r[f] for r in ok)
+            if "phase_seconds_per_step" in ok[0]:
+                res["phase_seconds_per_step"] = {p: statistics.median(r["phase_seconds_per_step"].get(p, 0.0)
+                                                                      for r in ok) for p in ok[0]["phase_seconds_per_step"]}
+        results[k] = res
+    for k, res in results.items():  # MUSCL cost ratio and speed-up over the baseline
+        other = results.get(k.replace("/muscl", "/fo")) if res["muscl"] else None
+        if other and "particle_steps_per_s" in other and "particle_steps_per_s" in res:
+            res["muscl_cost_ratio"] = other["particle_steps_per_s"] / res["particle_steps_per_s"]
+        b = results.get(k.replace("/package/", "/baseline/")) if res["solver"] == "package" else None
+        if b and "particle_steps_per_s" in b and "particle_steps_per_s" in res:
+            res["speedup_vs_baseline"] = res["particle_steps_per_s"] / b["particle_steps_per_s"]
+    return results
+
+
+def fmt(x):
+    return "-" if x is None else f"{x:.3g}" if abs(x) < 1e3 else f"{x:.3e}".replace("e+0", "e").replace("e+", "e")
+
+
+def print_table(m, results):
+    print(f"machine: {m['platform']}, {m['cpu']}, {m['cores']} cores, load average at start "
+          f"{m['load_average'][0]:.2f}")
+    head = (f"{'scene':10} {'solver':8} {'dp':>7} {'particles':>9} {'prec':4} {'MUSCL':5} {'steps':>5} "
+            f"{'particle-steps/s median [min-max]':34} {'pairs/s':>8} {'MUSCLx':>6} {'speedup':>7} "
+            f"{'compile':>7} {'B/part':>6} {'RSS MB':>6} {'passes':>6}  phases %")
+    print(head)
+    print("-" * len(head))
+    for res in results.values():
+        if "particle_steps_per_s" not in res:
+            print(f"{res['scene']:10} {res['solver']:8} {res['dp']:>7g}  FAILED: {res['errors'][:1]}")
+            continue
+        rng = f"{fmt(res['particle_steps_per_s'])} [{fmt(res['pss_min'])}-{fmt(res['pss_max'])}] n={res['repeats']}"
+        ph = ""
+        if "phase_seconds_per_step" in res:
+            ps = res["phase_seconds_per_step"]
+            tot = sum(ps.values()) or 1.0
+            ph = " ".join(f"{SHORT.get(p, p)} {100 * t / tot:.0f}" for p, t in ps.items() if t > 0)
+            ph += f"; snapshot {res['output_seconds_per_snapshot']:.3g} s"
+        print(f"{res['scene']:10} {res['solver']:8} {res['dp']:>7g} {res['particles']:>9} {res['precision']:4} "
+              f"{'on' if res['muscl'] else 'off':5} {res['steps']:>5} {rng:34} {fmt(res['pairs_per_s']):>8} "
+              f"{fmt(res.get('muscl_cost_ratio')):>6} {fmt(res.get('speedup_vs_baseline')):>7} "
+              f"{res['compile_seconds']:>7.2f} {res['field_bytes_per_particle']:>6.0f} "
+              f"{res['rss_bytes'] / 2 ** 20:>6.0f} {res['pair_passes']:>6.3g}  {ph}")
+    s = results.get("jets/package/0.005/f64/fo", {}).get("speedup_vs_baseline")
+    if s:
+        print(f"key target, jets dp=0.005 f64 first order: package/baseline = {s:.2f}x "
+              f"({'meets' if s >= 2.5 else 'MISSES'} the 2.5x target)")
+    for solver in ("package", "baseline"):
+        ratio = results.get(f"jets/{solver}/0.005/f64/muscl", {}).get("muscl_cost_ratio")
+        if ratio:
+            print(f"MUSCL / first-order cost, jets dp=0.005 f64, {solver}: {ratio:.2f}")
+
+
+def compare(results, path):
+    with open(path) as f:
+        old = json.load(f)["results"]
+    print(f"\nnew/old particle-steps/s (medians) against {path}:")
+    common = [k for k, res in results.items() if "particle_steps_per_s" in res and old.get(k, {}).get("particle_steps_per_s")]
+    for k in common:
+        print(f"  {k:36} {results[k]['particle_steps_per_s'] / old[k]['particle_steps_per_s']:6.2f}")
+    if not common:
+        print("  no configuration in common")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--quick", action="store_true", help="jets ~10k and ~53k, f64, MUSCL off/on, 3 repeats")
+    ap.add_argument("--repeat", type=int, help="processes per configuration (default 3)")
+    ap.add_argument("--precision", nargs="+", choices=("f32", "f64"), help="default f32 f64 (--quick: f64)")
+    ap.add_argument("--muscl", nargs="+", choices=("off", "on"), default=["off", "on"])
+    ap.add_argument("--sizes", nargs="+", type=float, help=f"jet dp values (default {JET_SIZES})")
+    ap.add_argument("--poiseuille-sizes", nargs="*", type=float, help=f"default {POISEUILLE_SIZES}")
+    ap.add_argument("--scenes", nargs="+", choices=("jets", "poiseuille"), default=["jets", "poiseuille"])
+    ap.add_argument("--arch", default="cpu", choices=("cpu", "cuda", "vulkan", "gpu"))
+    ap.add_argument("--threads", type=int, help="cpu_max_num_threads (default: Taichi's)")
+    ap.add_argument("--beta", default="new", choices=("c0", "zhang", "new"))
+    ap.add_argument("--integrator", help="the package's SolverConfig.integrator (default: its default)")
+    ap.add_argument("--baseline", action="store_true", help="also run tools/baseline_solver.py on the jets")
+    ap.add_argument("--t-end", type=float, default=0.006, help="jets: physical end time [s]")
+    ap.add_argument("--max-steps", type=int, default=300, help="jets: at most this many timed steps")
+    ap.add_argument("--steps", type=int, default=40, help="Poiseuille: timed steps")
+    ap.add_argument("--warmup", type=int, default=3, help="untimed steps after the first")
+    ap.add_argument("--phase-steps", type=int, default=10, help="steps of the separate phase-timing window")
+    ap.add_argument("--timeout", type=float, default=3600, help="seconds per worker process")
+    ap.add_argument("--json", default=os.path.join("runs", "bench", "bench.json"))
+    ap.add_argument("--compare", help="an earlier --json output: print new/old per configuration")
+    a = ap.parse_args(argv)
+    if a.worker:
+        c = json.loads(a.worker)
+        try:
+            r = worker(c)
+        except Exception as e:  # one line back to the driver
+            r = {"error": f"{type(e).__name__}: {e}"}
+        print(MARK + json.dumps(dict(c, **r)), flush=True)
+        return 0
+    a.repeat = a.repeat or 3
+    a.precision = a.precision or (["f64"] if a.quick else ["f32", "f64"])
+    m = machine()
+    todo = configs(a)
+    runs, t0 = [], time.perf_counter()
+    for rep in range(a.repeat):  # repeats outermost: a slow spell of the machine hits all alike
+        for i, c in enumerate(todo):
+            print(f"[{time.perf_counter() - t0:7.1f} s] repeat {rep + 1}/{a.repeat} {i + 1}/{len(todo)}: "
+                  f"{key(c)}", file=sys.stderr, flush=True)
+            r = run_worker(c, a.timeout)
+            runs.append(dict(c, **r))
+            if "error" in r:
+                print(f"    error: {r['error']}", file=sys.stderr)
+    results = summarize(runs)
+    print_table(m, results)
+    if a.json:
+        os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
+        with open(a.json, "w") as f:
+            json.dump({"machine": m, "argv": sys.argv[1:], "wall_seconds": time.perf_counter() - t0,
+                       "results": results, "runs": runs}, f, indent=1)
+        print(f"written {a.json}")
+    if a.compare:
+        compare(results, a.compare)
+    return 1 if any(r.get("errors") for r in results.values()) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
