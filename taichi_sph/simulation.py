@@ -142,6 +142,8 @@ def run(scene, argv=None):
         "wall_seconds": wall, "compile_seconds": compile_seconds, "compute_seconds": compute_seconds,
         "particle_steps_per_second": solver.n * solver.steps / compute_seconds if compute_seconds > 0 else 0.0,
         "phase_seconds": dict(solver.phase_seconds),
+        "max_cell_occupancy": int(solver.grid.max_occupancy[None]),
+        "neighbour_cells": [solver.grid.nx, solver.grid.ny],
     })
     if status == "completed":
         try:

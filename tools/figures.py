@@ -19,6 +19,7 @@ import matplotlib.image as mpimg  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 DPI = 120
 BETAS = ("c0", "zhang", "new")
@@ -150,7 +151,7 @@ def _save(fig, out_dir, name, header, data):
 
 
 def _missing_handle(label):
-    return Line2D([], [], linestyle="none", marker="x", color="0.5", label=label)
+    return Line2D([], [], linestyle="none", marker="x", ms=3, color="0.5", label=label)
 
 
 def _poiseuille(rows):
@@ -180,7 +181,7 @@ def error_profiles(rows, root, out_dir, log=True):
                 continue
             y, e = prof["y"], prof["rel_error"]
             shown = np.abs(e) if log else e
-            h = ax.scatter(y, shown, s=4, alpha=0.6, color=color_of(r["beta"], eta_of(r)),
+            h = ax.scatter(y, shown, s=6, alpha=0.6, color=color_of(r["beta"], eta_of(r)),
                            label=f"{label} (L2={num(r.get('l2_error')) or float('nan'):.2e})"
                            + ("" if r.get("status") == "completed" else f" {status_text(r)}"))
             handles.append(h)
@@ -398,20 +399,22 @@ def jet_pressure(rows, root, out_dir):
     MUSCL off / on), saved as jet_pressure.png; and the axis pressure p/(rho0 c0 U) against x at
     the last snapshot of all six runs, jet_axis_pressure.png. Returns the montage's path (or the
     axis plot's if no picture exists)."""
-    runs = _jet_runs(rows)
-    if not runs:
-        return None
-    montage = _jet_montage(runs, root, out_dir)
+    montage = jet_montage(rows, root, out_dir)
     axis = jet_axis_pressure(rows, root, out_dir)
     return montage or axis
 
 
-def _jet_montage(runs, root, out_dir):
+def jet_montage(rows, root, out_dir):
+    """The last pressure picture of each jet run in a grid: rows beta, columns MUSCL off / on."""
+    runs = _jet_runs(rows)
+    if not runs:
+        return None
     betas = [b for b in BETAS if any(r["beta"] == b for r in runs)] + \
         sorted({r["beta"] for r in runs if r["beta"] not in BETAS})
     cells, aspect = {}, 0.5
     for r in runs:
-        pic = last_picture(run_dir(root, r))
+        # a failed run's folder may hold pictures of an earlier or partial attempt: not shown
+        pic = last_picture(run_dir(root, r)) if r.get("status") in FINISHED else None
         cells.setdefault((r["beta"], flag(r.get("muscl"))), []).append((r, pic))
         if pic:
             img = mpimg.imread(pic)
@@ -438,8 +441,8 @@ def _jet_montage(runs, root, out_dir):
             if pic:
                 ax.imshow(mpimg.imread(pic))
             else:
-                ax.text(0.5, 0.5, f"no picture ({status_text(r)})", ha="center", va="center",
-                        transform=ax.transAxes)
+                ax.text(0.5, 0.5, f"no picture ({status_text(r)})\n{(r.get('reason') or '')[:90]}", ha="center",
+                        va="center", transform=ax.transAxes, fontsize=9, wrap=True)
             data.append((beta, eta_of(r), muscl, r.get("dp"), r.get("status"), t, r.get("max_pressure_nondim"),
                          os.path.relpath(pic, out_dir) if pic else ""))
     fig.suptitle("Jet impact, p/(ρ0 c0 U) at the last snapshot (paper Figs 6 and 7)", y=1.0)
@@ -451,10 +454,12 @@ def _jet_montage(runs, root, out_dir):
 def jet_axis_pressure(rows, root, out_dir):
     """p/(rho0 c0 U) against x along the jets' axis (|y| < dp) at the last snapshot, six runs."""
     runs = _jet_runs(rows)
+    if not runs:
+        return None
     fig, ax = plt.subplots(figsize=(10, 5))
     data, handles = [], []
     for r in runs:
-        prof = final_axis_profile(run_dir(root, r))
+        prof = final_axis_profile(run_dir(root, r)) if r.get("status") in FINISHED else None
         muscl = flag(r.get("muscl"))
         label = config_label(r)
         if not prof:
@@ -462,8 +467,9 @@ def jet_axis_pressure(rows, root, out_dir):
             continue
         t, x, p = prof
         extra = "" if r.get("status") == "completed" else f" [{status_text(r)}]"
+        lw = {"c0": 2.8, "zhang": 2.0, "new": 1.2}.get(r["beta"], 1.5)  # overlapping curves stay visible
         handles += ax.plot(x, p, "-" if muscl else "--", color=color_of(r["beta"], eta_of(r)),
-                           lw=1.6 if muscl else 1.2, label=f"{label}, t = {t:.3g} s{extra}")
+                           lw=lw, alpha=0.9, label=f"{label}, t = {t:.3g} s{extra}")
         data += [(r["beta"], eta_of(r), muscl, r.get("dp"), t, xx, pp) for xx, pp in zip(x, p)]
     if not data:
         plt.close(fig)
@@ -591,19 +597,34 @@ def cost(rows, out_dir):
     data = []
     for ax, key, title in ((axes[0], "wall_seconds", "wall time [s] (incl. compile)"),
                            (axes[1], "particle_steps_per_second", "particle-steps / s (compute)")):
-        for y, r, lab in zip(ypos, runs, labels):
-            v = num(r.get(key))
+        vals = [num(r.get(key)) for r in runs]
+        good = [v for v in vals if v]
+        logx = bool(good) and max(good) / min(good) > 20  # log only when the values span > 20x
+        lo = (min(good) / 3 if good else 0.1) if logx else 0.0
+        for y, r, lab, v in zip(ypos, runs, labels, vals):
             st = r.get("status") or "failed"
             color = color_of(r.get("beta"), eta_of(r))
-            ax.barh(y, v or 0, height=0.7, color=color, alpha=1.0 if flag(r.get("muscl")) else 0.45,
-                    hatch="//" if st != "completed" else None, edgecolor="black", lw=0.3)
-            if st != "completed" or v is None:
-                ax.text((v or 0), y, " " + status_text(r), va="center", fontsize=7)
-            data.append((key, lab, r.get("scene"), r.get("dp"), r.get("beta"), eta_of(r), flag(r.get("muscl")), st, v))
+            muscl = flag(r.get("muscl"))
+            if v:
+                ax.hlines(y, lo, v, color=color, lw=1, alpha=0.5)
+                ax.scatter([v], [y], marker=marker_of(r.get("beta"), eta_of(r)), s=50, color=color if muscl else "white",
+                           edgecolors=color, linewidths=1.5, zorder=3)
+            text = f" {v:.3g}" if v else ""
+            if st != "completed" or not v:
+                text += " " + status_text(r)
+            ax.annotate(text, (v or lo, y), textcoords="offset points", xytext=(6, 0), va="center", fontsize=7)
+            data.append((key, lab, r.get("scene"), r.get("dp"), r.get("beta"), eta_of(r), muscl, st, v))
         ax.set_yticks(ypos)
         ax.set_yticklabels(labels if ax is axes[0] else [], fontsize=8)
-        ax.set_title(title, fontsize=10)
-        ax.set_xscale("log")
+        ax.set_ylim(-0.7, n - 0.3)
+        ax.set_title(title + (", log scale" if logx else ""), fontsize=10)
+        if logx:
+            ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        else:
+            ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))
+        if good:
+            ax.set_xlim(lo, max(good) * (4 if logx else 1.3))
         ax.grid(True, axis="x", which="both", alpha=0.3)
     ax = axes[2]
     if ratios:
@@ -626,10 +647,8 @@ def cost(rows, out_dir):
         ax.text(0.5, 0.5, "no first-order / MUSCL pair", ha="center", va="center", transform=ax.transAxes)
     ax.set_title("MUSCL / first-order cost per particle-step", fontsize=10)
     ax.grid(True, axis="x", alpha=0.3)
-    handles = [plt.Rectangle((0, 0), 1, 1, color="0.3", alpha=a, label=s)
-               for s, a in (("MUSCL", 1.0), ("first order (FO)", 0.45))]
-    handles.append(plt.Rectangle((0, 0), 1, 1, facecolor="white", edgecolor="black", hatch="//",
-                                 label="not completed"))
+    handles = [Line2D([], [], marker="o", ls="none", color="0.3", label="MUSCL (filled)"),
+               Line2D([], [], marker="o", ls="none", color="0.3", markerfacecolor="white", label="first order (hollow)")]
     axes[1].legend(handles=handles, fontsize=8, loc="lower right")
     fig.suptitle("Cost of every configuration (P = Poiseuille, J = jets)")
     fig.tight_layout()
