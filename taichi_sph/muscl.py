@@ -20,10 +20,11 @@ def van_leer(tau):
 def limited_half_slope(jump, slope):
     """psi(jump/slope) * slope / 2, written as jump*slope/(jump + slope) when both have the same
     sign (the Van Leer harmonic mean) so that slope -> 0 needs no division by zero."""
-    inc = 0.0
-    if jump * slope > 0.0:
-        inc = jump * slope / (jump + slope)
-    return inc
+    prod = jump * slope
+    same_sign = prod > 0.0
+    # select, not branch (the sign test is random from pair to pair); the guarded
+    # denominator keeps the unused side finite
+    return ti.select(same_sign, prod / ti.select(same_sign, jump + slope, 1.0), 0.0)
 
 
 @ti.func
