@@ -187,9 +187,11 @@ BETAS = ("c0", "zhang", "new")
 def build_matrix(mode="quick"):
     """The runs behind every figure of the report. quick: coarse resolutions and short jets
     (minutes on 2 cores); full: the paper's resolutions (dp down to H/200, jets at 0.005 m)."""
-    if mode == "smoke":  # a handful of tiny runs for the test suite
+    p_t, jet_t, hard_case = 1.0, 0.03, True
+    if mode == "smoke":  # a handful of tiny runs for the test suite: every figure, seconds each
         p_dps, jet_dp, stab_dp, stab_t = (0.04,), 0.04, 0.04, 0.02
         etas, stab_etas = (), (1.0,)
+        p_t, jet_t, hard_case = 0.1, 0.01, False
     elif mode == "quick":
         p_dps, jet_dp, stab_dp, stab_t = (0.04, 0.02, 0.01), 0.02, 0.04, 0.3
         etas, stab_etas = (0.1, 1.0, 10.0), (0.1, 0.3, 1.0, 3.0, 10.0)
@@ -206,16 +208,17 @@ def build_matrix(mode="quick"):
                 groups = ["convergence", "cost", "speed_error"]
                 if dp == profile_dp:
                     groups.append("profiles")
-                specs.append(spec("poiseuille", dp, beta, t_end=1.0, muscl=muscl, beta_stats=beta != "c0",
+                specs.append(spec("poiseuille", dp, beta, t_end=p_t, muscl=muscl, beta_stats=beta != "c0",
                                   groups=groups))
             for eta in etas:
-                specs.append(spec("poiseuille", dp, "zhang", t_end=1.0, muscl=muscl, eta=eta,
+                specs.append(spec("poiseuille", dp, "zhang", t_end=p_t, muscl=muscl, eta=eta,
                                   groups=["eta", "speed_error"]))
     for muscl in (False, True):
         for beta in BETAS:
-            specs.append(spec("jet_impact", jet_dp, beta, t_end=0.03, muscl=muscl, pictures=True,
+            specs.append(spec("jet_impact", jet_dp, beta, t_end=jet_t, muscl=muscl, pictures=True,
                               groups=["jets", "cost"]))
-    for case, extra in (("stability", {}), ("stability_hard", {"speed": 5.0, "c0": 50.0})):
+    cases = [("stability", {})] + ([("stability_hard", {"speed": 5.0, "c0": 50.0})] if hard_case else [])
+    for case, extra in cases:
         for muscl in (False, True):
             for eta in stab_etas:
                 specs.append(spec("jet_impact", stab_dp, "zhang", t_end=stab_t, muscl=muscl, eta=eta,
