@@ -9,17 +9,17 @@ import os
 import sys
 
 COLUMNS = {
-    "poiseuille": [("dp", "{:g}"), ("beta", "{}"), ("muscl", "{}"), ("l2_error", "{:.3e}"),
+    "poiseuille": [("dp", "{:g}"), ("beta", "{}"), ("eta", "{:g}"), ("muscl", "{}"), ("l2_error", "{:.3e}"),
                    ("linf_error", "{:.3e}"), ("particles", "{}"), ("steps", "{}"),
                    ("wall_seconds", "{:.1f}"), ("particle_steps_per_second", "{:.3g}")],
-    "jet_impact": [("dp", "{:g}"), ("beta", "{}"), ("muscl", "{}"), ("max_pressure_nondim", "{:.4f}"),
+    "jet_impact": [("dp", "{:g}"), ("beta", "{}"), ("eta", "{:g}"), ("muscl", "{}"), ("max_pressure_nondim", "{:.4f}"),
                    ("peak_pressure_nondim", "{:.4f}"), ("particles", "{}"), ("steps", "{}"),
                    ("wall_seconds", "{:.1f}"), ("particle_steps_per_second", "{:.3g}")],
 }
 BETA_ORDER = {"c0": 0, "zhang": 1, "new": 2}
 
 
-def load(folders):
+def load(folders, t_end=None):
     rows = []
     for folder in folders:
         for path in glob.glob(os.path.join(folder, "**", "summary.json"), recursive=True):
