@@ -19,7 +19,7 @@ COLUMNS = {
 BETA_ORDER = {"c0": 0, "zhang": 1, "new": 2}
 
 
-def load(folders, t_end=None):
+def load(folders):
     rows = []
     for folder in folders:
         for path in glob.glob(os.path.join(folder, "**", "summary.json"), recursive=True):
