@@ -19,7 +19,7 @@ demo: venv
 	$(PY) scenes/jet_impact.py --dp 0.01 --t-end 0.03 --beta new --muscl --out $(DEMO_OUT)
 
 test: venv
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2 --dist loadfile  # two workers: Taichi compiles on one core
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
