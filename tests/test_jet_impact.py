@@ -96,3 +96,22 @@ def test_guard_trips_and_keeps_snapshots(tmp_path):
         assert times == sorted(times) and times[-1] <= s["time_reached"]
         for k in snaps:
             assert np.all(np.isfinite(f["snapshots"][k]["pressure"][()]))
+
+
+def test_runs_are_bitwise_repeatable():
+    """SPEC §2a: the stable order inside each cell makes every neighbour sum, and the run, repeatable."""
+    from jet_impact import JetImpact
+    from taichi_sph.solver import Solver
+    args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.01, c0=20.0, h_factor=2.0, beta="new",
+                                 eta=3.0, muscl=True, cfl=0.25)
+    results = []
+    for _ in range(2):
+        cfg, x, v, rho, kind = JetImpact().build(args)
+        rng = np.random.default_rng(3)
+        x = x + 0.2 * cfg.dp * rng.standard_normal(x.shape)  # disorder: many particles share cells unevenly
+        solver = Solver(cfg, x, v, rho, kind)
+        solver.initialize()
+        assert solver.advance(0.01)[0] == 0
+        results.append(solver.particles.to_numpy())
+    for key in ("position", "velocity", "density", "pressure", "id"):
+        np.testing.assert_array_equal(results[0][key], results[1][key], err_msg=key)
