@@ -79,7 +79,7 @@ class Poiseuille:
 
     def picture(self, args):
         return {"field": "velocity_error", "label": "(u - u_exact) / U_max", "vrange": (-0.01, 0.01),
-                "extent": (0.0, self.length, 0.0, self.height), "radius": 0.5 * args.dp, "width": 320}
+                "extent": (0.0, self.length, 0.0, self.height), "radius": 0.75 * args.dp, "width": 320}
 
     def picture_values(self, solver, data):
         return (data["velocity"][:, 0] - self.exact_u(data["position"][:, 1])) / self.u_max

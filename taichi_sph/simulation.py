@@ -91,8 +91,8 @@ def run(scene, argv=None):
         frames = render.FrameRenderer(
             args.out, extent=picture["extent"], vrange=(vmin, vmax), radius=picture["radius"],
             prefix=picture["field"], width=picture.get("width", 900), colorbar_label=picture["label"],
-            title_lines=(f"{scene.name}   beta = {cfg.beta}" + (f"  eta = {cfg.eta:g}" if cfg.beta == "zhang" else "")
-                         + f"   MUSCL {'on' if cfg.muscl else 'off'}   dp = {cfg.dp:g} m   c0 = {cfg.c0:g} m/s",))
+            title_lines=(f"{scene.name}   beta = {cfg.beta}" + (f"  eta = {cfg.eta:g}" if cfg.beta == "zhang" else ""),
+                         f"MUSCL {'on' if cfg.muscl else 'off'}   dp = {cfg.dp:g} m   c0 = {cfg.c0:g} m/s"))
     compile_seconds = time.perf_counter() - t0
     progress = Progress(args.t_end, enabled=not args.quiet)
     compute_seconds = 0.0
