@@ -5,7 +5,6 @@ Each jet is 1 m long (along x) and 0.667 m wide, moving at +U and -U towards x =
 the facing rows dp apart at t = 0. Free surface all round: no walls, no gravity.
 An acoustic impact raises the pressure behind the shock to about rho0 c0 U.
 """
-import math
 import os
 import sys
 

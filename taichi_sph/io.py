@@ -52,10 +52,9 @@ def _json_default(o):
 
 def write_csv(path, header, columns):
     data = np.column_stack([np.asarray(c, dtype=float) for c in columns])
-    with contextlib.ExitStack():
-        tmp = f"{path}.tmp{os.getpid()}"
-        np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
-        os.replace(tmp, path)
+    tmp = f"{path}.tmp{os.getpid()}"
+    np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    os.replace(tmp, path)
 
 
 class SnapshotWriter:
@@ -80,7 +79,10 @@ class SnapshotWriter:
                 g.attrs["time"] = float(time)
                 g.attrs["step"] = int(step)
                 for key in SNAPSHOT_FIELDS:
-                    g.create_dataset(key, data=np.asarray(data[key])[order])
+                    values = np.asarray(data[key])[order]
+                    # one layout whatever the run's precision: the XDMF sidecar declares f64 and i32
+                    values = values.astype(np.float64 if values.dtype.kind == "f" else np.int32)
+                    g.create_dataset(key, data=values)
                 f.flush()
             self.entries.append((index, float(time), len(order)))
             self._write_xdmf()

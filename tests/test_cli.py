@@ -1,6 +1,5 @@
 """Bad input is refused with one line on stderr, a non-zero exit, no traceback, and nothing
 written as if it were a result."""
-import os
 
 import pytest
 

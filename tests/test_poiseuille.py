@@ -1,6 +1,5 @@
 """Poiseuille flow at Re = 1000: regression of the scene and its outputs."""
 import json
-import os
 
 import h5py
 import numpy as np
@@ -61,6 +60,15 @@ def test_summary_and_outputs(runs):
         assert last["position"].shape == (330, 2)
         np.testing.assert_array_equal(last["id"][()], np.arange(330))
     assert (out / "particles.xmf").read_text().count("<Grid Name=\"t") == 11
+    # the sidecar is valid XML and every dataset it names exists with the declared shape and type
+    import xml.etree.ElementTree as ET
+    items = ET.parse(out / "particles.xmf").getroot().iter("DataItem")
+    with h5py.File(out / "particles.h5", "r") as f:
+        for item in items:
+            name = item.text.strip().split(":", 1)[1]
+            dims = tuple(int(d) for d in item.get("Dimensions").split())
+            assert f[name].shape == dims, name
+            assert f[name].dtype.itemsize == int(item.get("Precision")), name
 
 
 def test_f32_runs_and_agrees(tmp_path_factory, runs):

@@ -169,7 +169,7 @@ def write_report(rows, root, out_dir, meta=None):
     else:
         L.append("None.")
     L.append("")
-    L.append(f"Runs that went unstable (a result, see the stability section): "
+    L.append("Runs that went unstable (a result, see the stability section): "
              + (", ".join(f"`{r.get('id')}` ({F.status_text(r)})" for r in unstable) or "none") + ".")
     L.append("")
 
