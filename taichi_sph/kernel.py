@@ -35,3 +35,13 @@ def kernel_gradient(r_ij, r, h):
     if r > 0.0:
         g = wendland_c2_dwdr(r, h) * (1.0 / r) * r_ij
     return g
+
+
+@ti.func
+def kernel_gradient_factor(r, h):
+    """F(r) = (dW/dr) / r = -35/(4 pi h^4) (1 - q/2)^3, so that grad_i W_ij = F r_ij.
+
+    The 1/r of the gradient cancels the q of dW/dr, so the pair loops need neither a
+    division nor an r > 0 test for it; 0 beyond the support (branch-free)."""
+    t = ti.max(1.0 - r * (0.5 / h), 0.0)
+    return -35.0 / (4.0 * math.pi * h * h * h * h) * t * t * t

@@ -74,3 +74,12 @@ def interface_vector_velocity(rho_l, rho_r, v_l, v_r, u_star, e_ij):
     v_bar = (rho_l * v_l + rho_r * v_r) * inv_sum
     u_bar = v_bar.dot(e_ij)
     return u_star * e_ij + (v_bar - u_bar * e_ij)
+
+
+@ti.func
+def interface_vector_velocity_direct(rho_l, rho_r, v_l, v_r, p_l, p_r, c0, e_ij):
+    """The same V* without forming U*: eq. (1) is U* = U_bar + (P_l - P_r)/(c0 (rho_l + rho_r))
+    with U_bar = v_bar.e_ij, so V* = v_bar + (P_l - P_r)/(c0 (rho_l + rho_r)) e_ij."""
+    inv_sum = 1.0 / (rho_l + rho_r)
+    v_bar = (rho_l * v_l + rho_r * v_r) * inv_sum
+    return v_bar + ((p_l - p_r) * (1.0 / c0) * inv_sum) * e_ij

@@ -25,7 +25,7 @@ import taichi as ti
 
 from . import boundary, riemann
 from .config import SolverConfig
-from .kernel import SUPPORT_FACTOR, kernel_gradient, wendland_c2
+from .kernel import SUPPORT_FACTOR, kernel_gradient_factor, wendland_c2
 from .muscl import reconstruct_pair_scalar, reconstruct_pair_vector
 from .neighbours import CellGrid
 from .particles import FLUID, WALL, Particles
@@ -98,6 +98,7 @@ class Solver:
     # ================================================================ pair physics
     # The pair terms leave out the factors of particle i (1/rho_i in eq. 4 and the viscous
     # term, rho_i in eq. 3); the kernels apply them once after the sum over neighbours.
+    # grad_i W_ij = F(r) r_ij (kernel_gradient_factor): no 1/r and no r > 0 test for it.
     @ti.func
     def _pair_states(self, i, j, r_ij, r):
         """Left/right states of the pair's Riemann problem, first order or MUSCL."""
@@ -112,9 +113,11 @@ class Solver:
         return e_ij, v_l, v_r, p_l, p_r
 
     @ti.func
-    def _momentum_term(self, i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
+    def _momentum_term(self, i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j):
         """rho_i * (dv_i/dt) of the pair: eq. (4) and the Morris viscous term."""
-        u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
+        # U = v.e_ij formed as -(v.r_ij)/r: measurably faster here than the dot with e_ij
+        inv_r = 1.0 / r
+        u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
         beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
@@ -126,22 +129,20 @@ class Solver:
 
     @ti.func
     def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
-        """(drho_i/dt) / rho_i of the pair: eq. (3)."""
-        u_l, u_r = v_l.dot(e_ij), v_r.dot(e_ij)
-        u_star = riemann.interface_velocity(rho_i, rho_j, u_l, u_r, p_l, p_r, self.c0)
-        v_star = riemann.interface_vector_velocity(rho_i, rho_j, v_l, v_r, u_star, e_ij)
+        """(drho_i/dt) / rho_i of the pair: eq. (3), V* from eq. (1) without forming U*."""
+        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, self.c0, e_ij)
         return 2.0 * self.mass * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
 
     @ti.func
     def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient(r_ij, r, self.h)
-        acc += self._momentum_term(i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        acc += self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
     def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient(r_ij, r, self.h)
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
@@ -149,8 +150,8 @@ class Solver:
         """Momentum and continuity of one pair from the same interface state."""
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
         rho_i, rho_j = self.dens[i], self.dens[j]
-        grad_w = kernel_gradient(r_ij, r, self.h)
-        acc.a += self._momentum_term(i, j, r_ij, r, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        acc.a += self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j)
         acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
 
     @ti.func
@@ -158,7 +159,7 @@ class Solver:
         """Difference-form gradients sum_j V_j (phi_j - phi_i) grad W and the moment matrix
         sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
         P = self.particles
-        grad_w = kernel_gradient(r_ij, r, self.h)
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         vol_j = self.mass * (1.0 / self.dens[j])
         acc.moment += vol_j * (-r_ij).outer_product(grad_w)
         acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
@@ -166,7 +167,7 @@ class Solver:
 
     @ti.func
     def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
-        grad_w = kernel_gradient(r_ij, r, self.h)
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         acc += self.mass / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func

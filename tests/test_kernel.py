@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph.kernel import SUPPORT_FACTOR, kernel_gradient, wendland_c2, wendland_c2_dwdr
+from taichi_sph.kernel import (SUPPORT_FACTOR, kernel_gradient, kernel_gradient_factor, wendland_c2,
+                               wendland_c2_dwdr)
 
 
 # ------------------------------------------------------------------ wrappers
@@ -195,3 +196,29 @@ def test_gradient_zero_at_origin_and_outside_support():
     assert np.all(g == 0.0)
     assert np.all(np.isfinite(g))
 
+
+
+@ti.kernel
+def _factor(r: ti.types.ndarray(), h: float, out: ti.types.ndarray()):
+    for k in range(r.shape[0]):
+        out[k] = kernel_gradient_factor(r[k], h)
+
+
+def test_gradient_factor_is_dwdr_over_r():
+    """F(r) = (dW/dr)/r, what the pair loops use (grad W = F r_ij): equal to the textbook
+    form inside the support, finite at r = 0 (its limit), zero at and beyond 2h."""
+    h = 0.03
+    r = np.array([1e-9, 0.05, 0.3, 0.7, 1.0, 1.5, 1.99, 2.0, 2.3]) * h
+    f = np.zeros_like(r)
+    _factor(r, h, f)
+    inside = r < 2 * h
+    np.testing.assert_allclose(f[inside], dWdr(r[inside], h) / r[inside], rtol=1e-12)
+    assert np.all(f[~inside] == 0.0)
+    f0 = np.zeros(1)
+    _factor(np.zeros(1), h, f0)
+    assert f0[0] == pytest.approx(-35.0 / (4.0 * math.pi * h ** 4), rel=1e-14)
+    # and F r_ij is the gradient
+    rij = np.array([[0.4 * h, -0.9 * h], [-1.2 * h, 0.3 * h]])
+    fr = np.zeros(2)
+    _factor(np.linalg.norm(rij, axis=1), h, fr)
+    np.testing.assert_allclose(fr[:, None] * rij, grad(rij, h), rtol=1e-12)

@@ -206,3 +206,29 @@ def test_vector_interface_velocity_consistent_with_u_star_on_equal_states():
     e = np.array([0.6, 0.8])
     u = _u_star_k(1000.0, 1000.0, v @ e, v @ e, 50.0, 50.0, 20.0)
     np.testing.assert_allclose(v_star(1000.0, 1000.0, v, v, u, e), v, rtol=1e-14, atol=1e-15)
+
+
+@ti.kernel
+def _v_star_direct_k(rho_l: float, rho_r: float, v_l: ti.types.ndarray(), v_r: ti.types.ndarray(),
+                     p_l: float, p_r: float, c0: float, e: ti.types.ndarray(), out: ti.types.ndarray()):
+    vs = riemann.interface_vector_velocity_direct(rho_l, rho_r, ti.Vector([v_l[0], v_l[1]]),
+                                                  ti.Vector([v_r[0], v_r[1]]), p_l, p_r, c0,
+                                                  ti.Vector([e[0], e[1]]))
+    out[0] = vs[0]
+    out[1] = vs[1]
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.6, 2.4, -1.1])
+def test_direct_vector_velocity_equals_the_textbook_form(theta):
+    """The solver's V* (no U* formed) is the same vector as U* e + (v_bar - U_bar e) with U*
+    from eq. (1), to round-off, on an unequal, compressive, pressure-jump pair."""
+    rho_l, rho_r, p_l, p_r, c0 = 998.0, 1031.0, -40.0, 620.0, 20.0
+    e = np.array([np.cos(theta), np.sin(theta)])
+    v_l, v_r = np.array([0.7, -0.2]), np.array([-0.3, 0.45])
+    u_star = _u_star_k(rho_l, rho_r, v_l @ e, v_r @ e, p_l, p_r, c0)
+    direct = np.zeros(2)
+    _v_star_direct_k(rho_l, rho_r, v_l, v_r, p_l, p_r, c0, e, direct)
+    np.testing.assert_allclose(direct, v_star(rho_l, rho_r, v_l, v_r, u_star, e), rtol=1e-13, atol=1e-15)
+    # its normal part is U*, by hand: U* = U_bar + (P_l - P_r)/(c0 (rho_l + rho_r))
+    u_bar = (rho_l * (v_l @ e) + rho_r * (v_r @ e)) / (rho_l + rho_r)
+    assert direct @ e == pytest.approx(u_bar + (p_l - p_r) / (c0 * (rho_l + rho_r)), rel=1e-13)
