@@ -29,7 +29,7 @@ class SolverConfig:
     periodic_x: bool = False
     cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
     integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two)
-    cell_reach: int = 2            # neighbour cells are support/cell_reach wide
+    cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench.py)
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     extra: dict = field(default_factory=dict)

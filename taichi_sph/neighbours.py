@@ -26,7 +26,9 @@ class CellGrid:
     def __init__(self, positions, lo, hi, support, periodic_x=False, reach=2):
         """positions: the particles' Vector field; lo, hi: corners of the region covered;
         support: kernel support radius. Cells are at least support/reach wide and a particle
-        scans (2 reach + 1)^2 cells: reach 2 scans about 30 % fewer candidates than reach 1."""
+        scans (2 reach + 1)^2 cells, an area of ((2 reach + 1)/reach)^2 support^2: 9 at reach 1,
+        6.25 at 2, 5.06 at 4 (the circle is pi). The solver uses 4 (SolverConfig.cell_reach):
+        fewer rejected candidates outweigh the larger grid to bin."""
         self.x = positions
         self.n = positions.shape[0]
         self.lo = (float(lo[0]), float(lo[1]))
@@ -52,6 +54,7 @@ class CellGrid:
         self.cell_count = ti.field(ti.i32, self.n_cells)
         self.cell_start = ti.field(ti.i32, self.n_cells + 1)
         self.block_sum = ti.field(ti.i32, self.n_blocks + 1)
+        self.block_max = ti.field(ti.i32, self.n_blocks)
         self.particle_cell = ti.field(ti.i32, self.n)
         self.rank_in_cell = ti.field(ti.i32, self.n)
         self.order = ti.field(ti.i32, self.n)
@@ -78,8 +81,8 @@ class CellGrid:
         """The whole binning as consecutive parallel loops, callable at the top level of any
         kernel (Taichi runs a kernel's top-level loops in order), so that a solver can fuse it
         with its own work into one launch."""
-        for c in self.cell_count:  # 1. count, each particle taking a rank in its cell
-            self.cell_count[c] = 0
+        # 1. count, each particle taking a rank in its cell (the counts are all zero here:
+        # they start so, and step 2c clears each one once it has been used)
         self.outside[None] = 0
         for i in range(self.n):
             p = self.x[i]
@@ -89,18 +92,24 @@ class CellGrid:
             c = cc[1] * self.nx + cc[0]
             self.particle_cell[i] = c
             self.rank_in_cell[i] = ti.atomic_add(self.cell_count[c], 1)
-        for b in range(self.n_blocks):  # 2a. block totals, in parallel
+        for b in range(self.n_blocks):  # 2a. block totals and largest cells, in parallel
             total = 0
+            largest = 0
             for k in range(SCAN_BLOCK):
                 c = b * SCAN_BLOCK + k
                 if c < self.n_cells:
                     total += self.cell_count[c]
+                    largest = ti.max(largest, self.cell_count[c])
             self.block_sum[b] = total
+            self.block_max[b] = largest
         ti.loop_config(serialize=True)  # 2b. exclusive scan of the few block totals
         for b in range(self.n_blocks + 1):
             if b == 0:
                 self.block_sum[self.n_blocks] = 0
+                self.max_occupancy[None] = 0
             if b < self.n_blocks:
+                # (a max over blocks here, not an atomic per cell: atomics on one scalar contend)
+                self.max_occupancy[None] = ti.max(self.max_occupancy[None], self.block_max[b])
                 t = self.block_sum[b]
                 self.block_sum[b] = self.block_sum[self.n_blocks]
                 self.block_sum[self.n_blocks] += t
@@ -111,14 +120,13 @@ class CellGrid:
                 if c < self.n_cells:
                     self.cell_start[c] = running
                     running += self.cell_count[c]
+                    self.cell_count[c] = 0  # ready for the next binning
         self.cell_start[self.n_cells] = self.block_sum[self.n_blocks]
         for i in range(self.n):  # 3. scatter
             self.order[self.cell_start[self.particle_cell[i]] + self.rank_in_cell[i]] = i
-        self.max_occupancy[None] = 0
         for c in range(self.n_cells):  # 4. stable order inside each cell (insertion sort)
             s = self.cell_start[c]
             e = self.cell_start[c + 1]
-            ti.atomic_max(self.max_occupancy[None], e - s)
             for a in range(s + 1, e):
                 key = self.order[a]
                 b = a - 1
@@ -153,26 +161,43 @@ class CellGrid:
         xi = self.x[i]
         cc = self.cell_coords(xi)
         R = ti.static(self.reach)
-        for dy in ti.static(range(-R, R + 1)):
-            cy = cc[1] + dy
-            if cy >= 0 and cy < self.ny:
-                row = cy * self.nx
-                if ti.static(self.periodic_x and self.nx < 2 * R + 1):  # the row holds every cell once
-                    self._visit(i, xi, self.cell_start[row], self.cell_start[row + self.nx], task, acc)
-                elif ti.static(self.periodic_x):
-                    lo = cc[0] - R
-                    hi = cc[0] + R
-                    if lo < 0:  # cells wrapped from the right end of the row
-                        self._visit(i, xi, self.cell_start[row + self.nx + lo], self.cell_start[row + self.nx], task, acc)
-                        lo = 0
-                    if hi >= self.nx:  # cells wrapped from the left end of the row
-                        self._visit(i, xi, self.cell_start[row], self.cell_start[row + hi - self.nx + 1], task, acc)
-                        hi = self.nx - 1
-                    self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
-                else:
+        if ti.static(self.periodic_x):
+            # run-time loops, so that the task is inlined once (unrolled, the 2R+1 rows times
+            # up to 3 wrapped pieces each would multiply the compile time)
+            for dy in range(-R, R + 1):
+                cy = cc[1] + dy
+                if cy >= 0 and cy < self.ny:
+                    for piece in range(3):
+                        first, end = self._periodic_piece(cy * self.nx, cc[0], piece)
+                        self._visit(i, xi, self.cell_start[first], self.cell_start[end], task, acc)
+        else:
+            for dy in ti.static(range(-R, R + 1)):  # unrolled: about 4 % faster pair loops
+                cy = cc[1] + dy
+                if cy >= 0 and cy < self.ny:
+                    row = cy * self.nx
                     lo = ti.max(cc[0] - R, 0)
                     hi = ti.min(cc[0] + R, self.nx - 1)
                     self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
+
+    @ti.func
+    def _periodic_piece(self, row, cx, piece):
+        """Cells [first, end) of piece 0, 1 or 2 of the periodic row window cx-R..cx+R: the
+        part wrapped from the right end, the part wrapped from the left end, the part inside
+        (an empty range when there is none). A row narrower than the window is visited once."""
+        R = ti.static(self.reach)
+        first, end = row, row
+        if ti.static(self.nx < 2 * R + 1):
+            if piece == 2:
+                end = row + self.nx
+        else:
+            lo, hi = cx - R, cx + R
+            if piece == 0 and lo < 0:
+                first, end = row + self.nx + lo, row + self.nx
+            elif piece == 1 and hi >= self.nx:
+                first, end = row, row + hi - self.nx + 1
+            elif piece == 2:
+                first, end = row + ti.max(lo, 0), row + ti.min(hi, self.nx - 1) + 1
+        return first, end
 
     @ti.kernel
     def count_neighbours(self, out: ti.template()):

@@ -38,7 +38,7 @@ class Collector:
 
 # cells are support/reach wide where the grid has a `reach` (cells scanned either side); test each
 HAS_REACH = "reach" in inspect.signature(CellGrid.__init__).parameters
-REACHES = [1, 2] if HAS_REACH else [1]
+REACHES = [1, 2, 4] if HAS_REACH else [1]
 
 
 def grid_kwargs(reach):
@@ -117,7 +117,7 @@ def test_random_box_non_periodic_with_corner_particles(reach):
                         [0.02, 0.03], [1.04, 0.72], [1.05, 0.5], [0.4, 0.73], [0.05, 0.0]])
     x = np.vstack([corners, x])
     pos, grid = make_grid(x, lo, hi, s, reach=reach)
-    assert (grid.nx, grid.ny) == ({1: (10, 7), 2: (21, 14)}[reach])
+    assert (grid.nx, grid.ny) == ({1: (10, 7), 2: (21, 14), 4: (42, 29)}[reach])
     got, rijs, _ = grid_neighbours(pos, grid, x)
     want, d = brute_force(x, s)
     assert_same_sets(got, want)
@@ -207,10 +207,13 @@ def test_prefix_sum_over_several_blocks(hi):
                    np.full((37, 2), 0.77)])
     pos, grid = make_grid(x, lo, hi, s)
     assert grid.n_cells > SCAN_BLOCK
-    grid.bin()
     counts = np.bincount(_numpy_cells(x, grid), minlength=grid.n_cells)
-    np.testing.assert_array_equal(grid.cell_count.to_numpy(), counts)
+    for _ in range(2):  # a second binning must start from cleared counts
+        grid.bin()
+        # the counts are consumed by the scan (left at zero for the next binning)
+        assert not grid.cell_count.to_numpy().any()
     start = grid.cell_start.to_numpy()
+    np.testing.assert_array_equal(np.diff(start), counts)
     assert len(start) == grid.n_cells + 1
     np.testing.assert_array_equal(start[:-1], np.concatenate([[0], np.cumsum(counts)[:-1]]))
     assert start[-1] == len(x)
