@@ -30,6 +30,7 @@ class SolverConfig:
     cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
     integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two)
     cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench.py)
+    neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi (support/dp)^2, rounded up to 8
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     extra: dict = field(default_factory=dict)
@@ -58,6 +59,8 @@ class SolverConfig:
             raise ConfigError(f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}")
         if not (math.isfinite(self.eta) and self.eta >= 0):
             raise ConfigError(f"eta must be a non-negative number, got {self.eta!r}")
+        if not (isinstance(self.neighbour_capacity, int) and self.neighbour_capacity >= 0):
+            raise ConfigError(f"neighbour_capacity must be a non-negative integer, got {self.neighbour_capacity!r}")
         if not (math.isfinite(self.nu) and self.nu >= 0):
             raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
         return self

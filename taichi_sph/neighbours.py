@@ -143,12 +143,18 @@ class CellGrid:
 
     # -------------------------------------------------------------- traversal
     @ti.func
+    def separation(self, xi, j):
+        """r_ij = r_i - r_j, the minimum image when periodic."""
+        r_ij = xi - self.x[j]
+        if ti.static(self.periodic_x):
+            r_ij[0] -= self.size[0] * ti.round(r_ij[0] / self.size[0])
+        return r_ij
+
+    @ti.func
     def _visit(self, i, xi, k0, k1, task: ti.template(), acc: ti.template()):
         support2 = self.support * self.support
         for j in range(k0, k1):
-            r_ij = xi - self.x[j]
-            if ti.static(self.periodic_x):
-                r_ij[0] -= self.size[0] * ti.round(r_ij[0] / self.size[0])
+            r_ij = self.separation(xi, j)
             r2 = r_ij.dot(r_ij)
             if r2 < support2 and j != i:
                 task(i, j, r_ij, ti.sqrt(r2), acc)
@@ -161,9 +167,9 @@ class CellGrid:
         xi = self.x[i]
         cc = self.cell_coords(xi)
         R = ti.static(self.reach)
+        # run-time loops over rows (and wrapped pieces), not unrolled: the task is inlined once,
+        # which keeps compile times short and measured no slower
         if ti.static(self.periodic_x):
-            # run-time loops, so that the task is inlined once (unrolled, the 2R+1 rows times
-            # up to 3 wrapped pieces each would multiply the compile time)
             for dy in range(-R, R + 1):
                 cy = cc[1] + dy
                 if cy >= 0 and cy < self.ny:
@@ -171,7 +177,7 @@ class CellGrid:
                         first, end = self._periodic_piece(cy * self.nx, cc[0], piece)
                         self._visit(i, xi, self.cell_start[first], self.cell_start[end], task, acc)
         else:
-            for dy in ti.static(range(-R, R + 1)):  # unrolled: about 4 % faster pair loops
+            for dy in range(-R, R + 1):
                 cy = cc[1] + dy
                 if cy >= 0 and cy < self.ny:
                     row = cy * self.nx

@@ -27,6 +27,7 @@ from . import boundary, riemann
 from .config import SolverConfig
 from .kernel import SUPPORT_FACTOR, kernel_gradient_factor, wendland_c2
 from .muscl import reconstruct_pair_scalar, reconstruct_pair_vector
+from .neighbour_list import NeighbourList, default_capacity
 from .neighbours import CellGrid
 from .particles import FLUID, WALL, Particles
 
@@ -62,6 +63,8 @@ class Solver:
         self.dens = self.particles.rho_mid if self.midpoint else self.particles.rho
         self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi,
                              SUPPORT_FACTOR * cfg.h, periodic_x=cfg.periodic_x, reach=cfg.cell_reach)
+        # every pair loop of a step runs over this list, built right after the binning
+        self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(SUPPORT_FACTOR * cfg.h, cfg.dp))
         # compile-time constants of the kernels
         self.h = cfg.h
         self.c0 = float(cfg.c0)
@@ -192,8 +195,8 @@ class Solver:
     # ================================================================ kernels
     @ti.kernel
     def _start_stage(self, half_dt: float):
-        """Drift and density half step, then binning, the permutation by cell and the EOS,
-        fused into one launch (Taichi runs a kernel's top-level loops in order)."""
+        """Drift and density half step, then binning, the permutation by cell, the EOS and the
+        neighbour lists, fused into one launch (Taichi runs a kernel's top-level loops in order)."""
         P = self.particles
         for i in range(self.n):
             if P.kind[i] == FLUID:
@@ -208,6 +211,7 @@ class Solver:
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 P.p[i] = self.c0 * self.c0 * (self.dens[i] - self.rho0)  # linear EOS
+        self.pairs.build_loops()
 
     @ti.func
     def _drifted(self, x, v, half_dt):
@@ -223,7 +227,7 @@ class Solver:
         for i in range(self.n):
             if P.kind[i] == WALL:
                 acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
-                self.grid.for_each_neighbour(i, self._wall_task, acc)
+                self.pairs.for_each_neighbour(i, self._wall_task, acc)
                 p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.g, ti.Vector.zero(float, 2))
                 P.p[i] = p_w
                 self.dens[i] = boundary.wall_density(p_w, self.rho0, self.c0)
@@ -243,7 +247,7 @@ class Solver:
             if P.kind[i] == FLUID:
                 acc = self.GradAcc(moment=ti.Matrix.zero(float, 2, 2), grad_p=ti.Vector.zero(float, 2),
                               grad_v=ti.Matrix.zero(float, 2, 2))
-                self.grid.for_each_neighbour(i, self._gradient_task, acc)
+                self.pairs.for_each_neighbour(i, self._gradient_task, acc)
                 corr = ti.Matrix.identity(float, 2)
                 # near a free surface the moment matrix degenerates: keep the plain gradient
                 if acc.moment.determinant() > 0.1:
@@ -258,7 +262,7 @@ class Solver:
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 g = ti.Matrix.zero(float, 2, 2)
-                self.grid.for_each_neighbour(i, self._velocity_gradient_task, g)
+                self.pairs.for_each_neighbour(i, self._velocity_gradient_task, g)
                 P.grad_v[i] = g @ P.correction[i]
 
     @ti.kernel
@@ -267,7 +271,7 @@ class Solver:
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 a = ti.Vector.zero(float, 2)
-                self.grid.for_each_neighbour(i, self._momentum_task, a)
+                self.pairs.for_each_neighbour(i, self._momentum_task, a)
                 P.acc[i] = a / self.dens[i] + self.g
             else:
                 P.acc[i] = ti.Vector.zero(float, 2)
@@ -281,7 +285,7 @@ class Solver:
         for i in range(self.n):
             d = 0.0
             if P.kind[i] == FLUID:
-                self.grid.for_each_neighbour(i, self._continuity_task, d)
+                self.pairs.for_each_neighbour(i, self._continuity_task, d)
             P.drho[i] = d * self.dens[i]
         for i in range(self.n):  # density and position half steps to the end of the step
             if P.kind[i] == FLUID:
@@ -295,7 +299,7 @@ class Solver:
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 acc = self.RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
-                self.grid.for_each_neighbour(i, self._fused_task, acc)
+                self.pairs.for_each_neighbour(i, self._fused_task, acc)
                 P.acc[i] = acc.a / self.dens[i] + self.g
                 P.drho[i] = acc.d * self.dens[i]
         for i in range(self.n):

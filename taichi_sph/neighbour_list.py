@@ -1,0 +1,94 @@
+"""Per-particle neighbour lists, built once a step from the cell grid.
+
+The cell grid hands every pair loop about twice as many candidates as neighbours, and its
+distance test is a branch the processor cannot predict. A list built by one traversal right
+after binning lets every pair loop of the step (walls, gradients, rates) run over exactly the
+neighbours: on the 53k-particle jets (f64, 2 cores) the first-order pair loop drops from 21 to
+12 ms for 4 ms of building, and the MUSCL rates loop from 32 to 22 ms (tools/bench.py).
+
+The list holds the neighbours in the grid's order and its loops form r_ij exactly as the grid
+does, so the sums are the same as with the grid traversal, up to the last bits where the
+compiler contracts the arithmetic of the two loops differently (tests/test_neighbour_list.py).
+
+No truncation: each particle has `capacity` slots. A particle with more neighbours keeps its
+true count, and the loops traverse the grid for it instead: the same neighbours, only slower.
+`statistics()` reports the largest count and how many particles overflowed.
+"""
+import math
+
+import taichi as ti
+
+
+def default_capacity(support, dp, margin=1.25):
+    """Slots for `margin` times the neighbours of a square lattice, pi (support/dp)^2, in
+    multiples of 8 (64 for the paper's h = 2 dp)."""
+    expected = math.pi * (support / dp) ** 2
+    return max(8, 8 * math.ceil(margin * expected / 8))
+
+
+@ti.data_oriented
+class NeighbourList:
+    def __init__(self, grid, capacity):
+        if capacity < 1:
+            raise ValueError("neighbour list: capacity must be at least 1")
+        self.grid = grid
+        self.n = grid.n
+        self.capacity = int(capacity)
+        self.neighbours = ti.field(ti.i32, self.n * self.capacity)  # particle i: [i K, i K + K)
+        self.count = ti.field(ti.i32, self.n)
+        self.max_count = ti.field(ti.i32, ())
+        self.overflowing = ti.field(ti.i32, ())
+
+    @ti.func
+    def _record(self, i, j, r_ij, r, slot: ti.template()):
+        if slot < self.capacity:
+            self.neighbours[i * self.capacity + slot] = j
+        slot += 1
+
+    @ti.func
+    def build_loops(self):
+        """One traversal of the grid for every particle (a top-level loop, so that a solver can
+        fuse it into its binning launch). The particle data must be permuted by the binning.
+        (A branch-free build, every candidate written and only neighbours counted, measured
+        2.4 times slower: the slot becomes a chain of dependent stores.)"""
+        for i in range(self.n):
+            slot = 0
+            self.grid.for_each_neighbour(i, self._record, slot)
+            self.count[i] = slot
+
+    @ti.kernel
+    def build(self):
+        self.build_loops()
+
+    @ti.func
+    def for_each_neighbour(self, i, task: ti.template(), acc: ti.template()):
+        """Calls task(i, j, r_ij, r, acc) for the neighbours listed by the last build(), as
+        CellGrid.for_each_neighbour does (the positions must not have moved since)."""
+        c = self.count[i]
+        if c <= self.capacity:
+            xi = self.grid.x[i]
+            base = i * self.capacity
+            for k in range(c):
+                j = self.neighbours[base + k]
+                r_ij = self.grid.separation(xi, j)
+                task(i, j, r_ij, ti.sqrt(r_ij.dot(r_ij)), acc)
+        else:  # more neighbours than slots: the grid finds them all
+            self.grid.for_each_neighbour(i, task, acc)
+
+    @ti.kernel
+    def _statistics(self):
+        ti.loop_config(serialize=True)  # called for summaries only, not in the time loop
+        for i in range(self.n):
+            if i == 0:
+                self.max_count[None] = 0
+                self.overflowing[None] = 0
+            c = self.count[i]
+            self.max_count[None] = ti.max(self.max_count[None], c)
+            if c > self.capacity:
+                self.overflowing[None] += 1
+
+    def statistics(self):
+        """{'capacity', 'max_neighbours', 'overflowing_particles'} of the last build."""
+        self._statistics()
+        return {"capacity": self.capacity, "max_neighbours": int(self.max_count[None]),
+                "overflowing_particles": int(self.overflowing[None])}
