@@ -92,9 +92,10 @@ class Solver:
         self.steps = 0
         self.dt = 0.0
         self.dt_first = None
-        # binning: drift + bin + sort + permute + EOS; verlet: momentum = forces + kick,
+        # binning: drift + bin + sort + permute + EOS (+ the neighbour list, timed apart only
+        # when `timed`); verlet: momentum = forces + kick,
         # continuity = density rates + closing half steps; midpoint: rates = fused loop + step
-        self.phase_seconds = {"binning": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
+        self.phase_seconds = {"binning": 0.0, "neighbour list": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
                               "continuity": 0.0, "rates": 0.0, "guard": 0.0}
         self.timed = False  # when True, phases are synchronised and timed (benchmarks)
 
@@ -194,7 +195,7 @@ class Solver:
 
     # ================================================================ kernels
     @ti.kernel
-    def _start_stage(self, half_dt: float):
+    def _start_stage(self, half_dt: float, with_list: ti.template()):
         """Drift and density half step, then binning, the permutation by cell, the EOS and the
         neighbour lists, fused into one launch (Taichi runs a kernel's top-level loops in order)."""
         P = self.particles
@@ -211,7 +212,8 @@ class Solver:
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 P.p[i] = self.c0 * self.c0 * (self.dens[i] - self.rho0)  # linear EOS
-        self.pairs.build_loops()
+        if ti.static(with_list):
+            self.pairs.build_loops()
 
     @ti.func
     def _drifted(self, x, v, half_dt):
@@ -381,7 +383,11 @@ class Solver:
         self._phase("rates", lambda: self._fused_rates_and_update(dt))
 
     def _advance_one(self, dt):
-        self._phase("binning", lambda: self._start_stage(0.5 * dt))
+        if self.timed:  # the list in a launch of its own, so that its time is seen apart
+            self._phase("binning", lambda: self._start_stage(0.5 * dt, False))
+            self._phase("neighbour list", self.pairs.build)
+        else:
+            self._start_stage(0.5 * dt, True)
         if self.midpoint:
             self._midpoint_rates(dt)
         else:

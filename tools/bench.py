@@ -24,7 +24,8 @@ the table shows the median and the min-max over the repeats. In each process:
               (each phase synchronised), in % of their sum; output: seconds to write one
               snapshot through io.SnapshotWriter;
   memory      ru_maxrss of the process; bytes/particle of the Taichi fields found in
-              vars(solver), vars(solver.particles), vars(solver.grid).
+              vars(solver), vars(solver.particles), vars(solver.grid),
+              vars(solver.pairs) (the neighbour lists).
 """
 import argparse
 import json
@@ -46,7 +47,7 @@ JET_SIZES = (0.0115, 0.005, 0.0025, 0.00115)  # 10092, 53200, 213600, 1009200 pa
 QUICK_JET_SIZES = (0.0115, 0.005)
 POISEUILLE_SIZES = (0.01, 0.005)               # 4320, 16640 particles (with walls)
 PAIR_PHASES = ("gradients", "momentum", "continuity", "rates")  # each call: one pass over the fluid's pairs
-SHORT = {"binning": "bin", "walls": "wall", "gradients": "grad", "momentum": "mom", "continuity": "cont"}
+SHORT = {"binning": "bin", "neighbour list": "list", "walls": "wall", "gradients": "grad", "momentum": "mom", "continuity": "cont"}
 MARK = "BENCH_JSON "
 KEY = ("scene", "solver", "dp", "precision", "muscl")
 
@@ -170,7 +171,7 @@ def worker(c):
             t0 = time.perf_counter()
             writer.write(s.time, s.steps, s.particles.to_numpy())
             r["output_seconds_per_snapshot"] = time.perf_counter() - t0
-        fb = taichi_field_bytes(s, s.particles, s.grid)
+        fb = taichi_field_bytes(s, s.particles, s.grid, getattr(s, "pairs", None))
     else:
         fb = taichi_field_bytes(s)
     pairs_per_step = int(counts.sum()) * passes + wall_sum * wall_passes
