@@ -98,7 +98,7 @@ def test_solver_wall_states_static_configuration():
     cfg = SolverConfig(dp=dp, c0=c0, rho0=rho0, beta="c0", body_force=tuple(g), wall_velocity=tuple(v_wall),
                        domain_lo=(-0.1, -0.2), domain_hi=(0.4, 0.3))
     solver = Solver(cfg, x, v, rho, kind)
-    solver._start_stage(0.0)
+    solver._start_stage(0.0, True)
     solver._wall_states()
     d = _state(solver, x)
     f = d["fluid"]
@@ -244,7 +244,7 @@ def _wendland(r, h):
 def test_wall_states_equal_adami_extrapolation(column):
     """Recompute the wall states in numpy from the fluid state (minimum image in x)."""
     solver, _ = column
-    solver._start_stage(0.0)  # re-bin at the current state (no drift) and apply the EOS
+    solver._start_stage(0.0, True)  # re-bin at the current state (no drift) and apply the EOS
     solver._wall_states()
     d = _state(solver, np.zeros((solver.n, 2)))
     f = d["fluid"]

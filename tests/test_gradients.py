@@ -50,7 +50,7 @@ def setup():
     cfg = SolverConfig(dp=DP, c0=10.0, domain_lo=(-0.5, -0.5), domain_hi=(0.7, 0.7), rho0=RHO0,
                        muscl=True, beta="c0")
     solver = Solver(cfg, x0, np.zeros((n, 2)), rho, np.full(n, FLUID))
-    solver._start_stage(0.0)  # bins and permutes by cell
+    solver._start_stage(0.0, True)  # bins and permutes by cell
     P = solver.particles
     x = P.x.to_numpy()
     p = P0 + x @ A_P

@@ -145,6 +145,9 @@ def worker(c):
         r["max_pressure_nondim"] = float(np.max(cfg.c0 ** 2 * (rho_end - cfg.rho0)) / (cfg.rho0 * cfg.c0))
     passes, wall_passes = 2 * (1 + c["muscl"]), 0.0
     if not base:
+        s.timed = True  # one untimed step first: the timed path launches kernels of its own to compile
+        advance(s.time + s.time_step())
+        s.timed = False
         for k in s.phase_seconds:
             s.phase_seconds[k] = 0.0
         calls, phase = {}, getattr(s, "_phase", None)

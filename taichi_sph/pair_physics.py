@@ -1,0 +1,107 @@
+"""Per-pair physics of the Riemann WCSPH scheme: the tasks the pair loops call.
+
+Solver inherits these; each task has the signature the neighbour traversals expect,
+task(i, j, r_ij, r, acc), with r_ij = r_i - r_j, and reads the solver's fields (self.vel
+and self.dens are the states the loops see: the mid-step ones for the midpoint integrator).
+"""
+import taichi as ti
+
+from . import riemann
+from .kernel import kernel_gradient_factor, wendland_c2
+from .muscl import reconstruct_pair_scalar, reconstruct_pair_vector
+from .particles import FLUID
+
+
+class PairPhysics:
+    # The pair terms leave out the factors of particle i (1/rho_i in eq. 4 and the viscous
+    # term, rho_i in eq. 3); the kernels apply them once after the sum over neighbours.
+    # grad_i W_ij = F(r) r_ij (kernel_gradient_factor): no 1/r and no r > 0 test for it.
+    @ti.func
+    def _pair_states(self, i, j, r_ij, r):
+        """Left/right states of the pair's Riemann problem, first order or MUSCL."""
+        P = self.particles
+        v_l, v_r = self.vel[i], self.vel[j]
+        p_l, p_r = P.p[i], P.p[j]
+        if ti.static(self.muscl):
+            r_ji = -r_ij
+            p_l, p_r = reconstruct_pair_scalar(P.p[i], P.p[j], P.grad_p[i], P.grad_p[j], r_ji)
+            v_l, v_r = reconstruct_pair_vector(v_l, v_r, P.grad_v[i], P.grad_v[j], r_ji)
+        e_ij = -r_ij * (1.0 / r)
+        return e_ij, v_l, v_r, p_l, p_r
+
+    @ti.func
+    def _momentum_term(self, i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j):
+        """rho_i * (dv_i/dt) of the pair: eq. (4) and the Morris viscous term."""
+        # U = v.e_ij formed as -(v.r_ij)/r: measurably faster here than the dot with e_ij
+        inv_r = 1.0 / r
+        u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
+        p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
+        inv_rho_j = 1.0 / rho_j
+        a = (-2.0 * self.mass * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
+        if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
+            a += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w) * inv_rho_j
+                  / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
+        return a
+
+    @ti.func
+    def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
+        """(drho_i/dt) / rho_i of the pair: eq. (3), V* from eq. (1) without forming U*."""
+        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, self.c0, e_ij)
+        return 2.0 * self.mass * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
+
+    @ti.func
+    def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        acc += self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
+
+    @ti.func
+    def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
+
+    @ti.func
+    def _fused_task(self, i, j, r_ij, r, acc: ti.template()):
+        """Momentum and continuity of one pair from the same interface state."""
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        rho_i, rho_j = self.dens[i], self.dens[j]
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        acc.a += self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j)
+        acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
+
+    @ti.func
+    def _gradient_task(self, i, j, r_ij, r, acc: ti.template()):
+        """Difference-form gradients sum_j V_j (phi_j - phi_i) grad W and the moment matrix
+        sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
+        P = self.particles
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        vol_j = self.mass * (1.0 / self.dens[j])
+        acc.moment += vol_j * (-r_ij).outer_product(grad_w)
+        acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
+        acc.grad_v += vol_j * (self.vel[j] - self.vel[i]).outer_product(grad_w)
+
+    @ti.func
+    def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        acc += self.mass / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
+
+    @ti.func
+    def _wall_task(self, i, j, r_ij, r, acc: ti.template()):
+        P = self.particles
+        if P.kind[j] == FLUID:
+            w = wendland_c2(r, self.h)
+            acc.w += w
+            acc.pw += P.p[j] * w
+            acc.rho_r_w += self.dens[j] * r_ij * w  # r_wf = r_w - r_f
+            acc.vw += self.vel[j] * w
+
+    @ti.func
+    def _beta_task(self, i, j, r_ij, r, acc: ti.template()):
+        e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
+        beta = riemann.beta_velocity(self.beta_kind, v_l.dot(e_ij), v_r.dot(e_ij), self.c0, self.eta)
+        acc.lo = ti.min(acc.lo, beta)
+        acc.hi = ti.max(acc.hi, beta)
+        acc.total += beta
+        acc.count += 1
