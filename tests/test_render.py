@@ -198,6 +198,8 @@ def test_nice_ticks_at_least_five():
 
 
 def test_speed_100k_particles():
+    """Vectorised rendering: a loop over particles in Python would take tens of seconds. The bound
+    is loose (it runs beside another test worker) so that it only catches that kind of mistake."""
     rng = np.random.default_rng(0)
     pos = rng.uniform((0.0, 0.0), (2.0, 0.67), size=(100_000, 2))
     val = rng.uniform(0.0, 1.2, size=100_000)
@@ -205,7 +207,7 @@ def test_speed_100k_particles():
     render.render_particles(pos[:10], val[:10], **kw)  # warm-up (font loading)
     t0 = time.perf_counter()
     render.render_particles(pos, val, **kw)
-    assert time.perf_counter() - t0 < 1.5
+    assert time.perf_counter() - t0 < 6.0
 
 
 # ---------------------------------------------------------------- frame renderer
