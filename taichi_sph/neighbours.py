@@ -21,6 +21,21 @@ import taichi as ti
 SCAN_BLOCK = 256  # cells per block of the prefix sum
 
 
+def grid_cells(lo, hi, support, reach):
+    """Number of cells of a CellGrid over [lo, hi] with cells at least support/reach wide."""
+    cell_min = support / reach
+    return max(1, int(math.floor((hi[0] - lo[0]) / cell_min))) * max(1, int(math.floor((hi[1] - lo[1]) / cell_min)))
+
+
+def fitting_reach(lo, hi, support, reach, max_cells):
+    """The largest reach up to `reach` whose grid has at most max_cells cells (1 at least):
+    fine cells pay off on a compact region, not on a large and mostly empty one, where the
+    per-cell passes of the binning (and the memory) would grow with reach squared."""
+    while reach > 1 and grid_cells(lo, hi, support, reach) > max_cells:
+        reach -= 1
+    return reach
+
+
 @ti.data_oriented
 class CellGrid:
     def __init__(self, positions, lo, hi, support, periodic_x=False, reach=2):

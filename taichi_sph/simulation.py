@@ -144,6 +144,7 @@ def run(scene, argv=None):
         "phase_seconds": dict(solver.phase_seconds),
         "max_cell_occupancy": int(solver.grid.max_occupancy[None]),
         "neighbour_cells": [solver.grid.nx, solver.grid.ny],
+        "neighbour_cell_reach": solver.grid.reach,
         "neighbour_list": solver.pairs.statistics(),  # of the last step's list
     })
     if status == "completed":

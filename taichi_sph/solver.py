@@ -28,7 +28,7 @@ from . import boundary
 from .config import SolverConfig
 from .kernel import SUPPORT_FACTOR
 from .neighbour_list import NeighbourList, default_capacity
-from .neighbours import CellGrid
+from .neighbours import CellGrid, fitting_reach
 from .pair_physics import PairPhysics
 from .particles import FLUID, WALL, Particles
 
@@ -62,10 +62,13 @@ class Solver(PairPhysics):
         # the velocity and density the pair loops read (the mid-step states for midpoint)
         self.vel = self.particles.v_mid if self.midpoint else self.particles.v
         self.dens = self.particles.rho_mid if self.midpoint else self.particles.rho
-        self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi,
-                             SUPPORT_FACTOR * cfg.h, periodic_x=cfg.periodic_x, reach=cfg.cell_reach)
+        support = SUPPORT_FACTOR * cfg.h
+        # at most ~8 cells a particle: a long jet run's region is large and mostly empty
+        reach = fitting_reach(cfg.domain_lo, cfg.domain_hi, support, cfg.cell_reach, max(8 * self.n, 100_000))
+        self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi, support,
+                             periodic_x=cfg.periodic_x, reach=reach)
         # every pair loop of a step runs over this list, built right after the binning
-        self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(SUPPORT_FACTOR * cfg.h, cfg.dp))
+        self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support, cfg.dp))
         # compile-time constants of the kernels
         self.h = cfg.h
         self.c0 = float(cfg.c0)

@@ -293,3 +293,14 @@ def test_rejects_bad_regions():
     if HAS_REACH:
         with pytest.raises(ValueError):
             CellGrid(pos, (0.0, 0.0), (1.0, 1.0), 0.1, reach=0)
+
+
+def test_fitting_reach_shrinks_the_reach_only_on_a_large_region():
+    from taichi_sph.neighbours import fitting_reach, grid_cells
+    lo, s = (0.0, 0.0), 0.04
+    compact, large = (1.0, 1.0), (20.0, 20.0)
+    assert grid_cells(lo, compact, s, 4) == 100 * 100 and grid_cells(lo, compact, s, 1) == 25 * 25
+    assert fitting_reach(lo, compact, s, 4, max_cells=10_000) == 4
+    assert fitting_reach(lo, compact, s, 4, max_cells=9_999) == 3       # 75 x 75 = 5625 cells
+    assert fitting_reach(lo, large, s, 4, max_cells=10_000) == 1        # never below 1
+    assert grid_cells(lo, large, s, fitting_reach(lo, large, s, 4, max_cells=300_000)) <= 300_000

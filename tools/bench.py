@@ -13,7 +13,7 @@ repeat is another such process, run after every other configuration has had its 
 the table shows the median and the min-max over the repeats. In each process:
   compile     first initialize() + first step (Taichi's offline cache, if warm, shortens it);
   neighbours  counted once right after initialize() (package: solver.grid.count_neighbours);
-  warm-up     a few untimed steps;
+  warm-up     a few untimed steps, then (jets, --t-start) untimed steps to a later flow state;
   timed       jets: advance() to --t-end (at most --max-steps steps); Poiseuille: --steps
               steps through advance(); ti.sync() at both ends. particle-steps/s = n*steps/s;
   pairs/s     neighbours of the fluid particles x pair-loop passes a step x steps / s. Package passes are counted, not assumed:
@@ -129,6 +129,8 @@ def worker(c):
     r["compile_seconds"] = compile_s + time.perf_counter() - t0
     for _ in range(c["warmup"]):
         advance(s.time + s.time_step())
+    if c["scene"] == "jets" and c.get("t_start", 0.0) > s.time:  # untimed, to a later flow state
+        advance(c["t_start"])
     ti.sync()
     steps0 = s.steps
     t0 = time.perf_counter()
@@ -220,7 +222,7 @@ def configs(a):
             for dp in jets if "jets" in a.scenes else ():
                 for solver in ("package", "baseline") if a.baseline else ("package",):
                     out.append(dict(common, scene="jets", solver=solver, dp=dp, precision=prec,
-                                    muscl=m == "on", t_end=a.t_end))
+                                    muscl=m == "on", t_start=a.t_start, t_end=a.t_end))
             for dp in pois if "poiseuille" in a.scenes else ():
                 out.append(dict(common, scene="poiseuille", solver="package", dp=dp, precision=prec,
                                 muscl=m == "on", t_end=1.0))
@@ -327,7 +329,10 @@ def main(argv=None):
     ap.add_argument("--beta", default="new", choices=("c0", "zhang", "new"))
     ap.add_argument("--integrator", help="the package's SolverConfig.integrator (default: its default)")
     ap.add_argument("--baseline", action="store_true", help="also run tools/baseline_solver.py on the jets")
-    ap.add_argument("--t-end", type=float, default=0.006, help="jets: physical end time [s]")
+    ap.add_argument("--t-start", type=float, default=0.0,
+                    help="jets: advance untimed to this time first (the first ~0.01 s after the start are noisy)")
+    ap.add_argument("--t-end", type=float, default=0.006,
+                    help="jets: physical end time [s] (it also sizes the scene's region, as in a run)")
     ap.add_argument("--max-steps", type=int, default=300, help="jets: at most this many timed steps")
     ap.add_argument("--steps", type=int, default=40, help="Poiseuille: timed steps")
     ap.add_argument("--warmup", type=int, default=3, help="untimed steps after the first")
@@ -336,6 +341,8 @@ def main(argv=None):
     ap.add_argument("--json", default=os.path.join("runs", "bench", "bench.json"))
     ap.add_argument("--compare", help="an earlier --json output: print new/old per configuration")
     a = ap.parse_args(argv)
+    if a.t_start and a.t_end <= a.t_start:
+        ap.error(f"--t-end ({a.t_end}) must be after --t-start ({a.t_start})")
     if a.worker:
         c = json.loads(a.worker)
         try:
