@@ -31,11 +31,24 @@ def interrupts_deferred():
             raise KeyboardInterrupt
 
 
-def write_text_atomic(path, text):
+@contextlib.contextmanager
+def _replaced_atomically(path):
+    """Yields a temporary name to write; renames it onto `path` at the end. Ctrl-C is held back
+    meanwhile (so no temporary file is left behind), and a failed write removes it."""
     tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    with interrupts_deferred():
+        try:
+            yield tmp
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+
+
+def write_text_atomic(path, text):
+    with _replaced_atomically(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write(text)
 
 
 def write_json_atomic(path, obj):
@@ -52,9 +65,8 @@ def _json_default(o):
 
 def write_csv(path, header, columns):
     data = np.column_stack([np.asarray(c, dtype=float) for c in columns])
-    tmp = f"{path}.tmp{os.getpid()}"
-    np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
-    os.replace(tmp, path)
+    with _replaced_atomically(path) as tmp:
+        np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
 
 
 class SnapshotWriter:
