@@ -7,6 +7,7 @@ from .riemann import BETA_KINDS
 
 INTEGRATORS = ("midpoint", "verlet", "symplectic")  # integrators.py
 SHIFTING_FORMS = ("none", "delta-plus")  # shifting.py
+MAX_SKIN = 2.0  # [dp] a wider skin only lengthens the lists
 
 
 class ConfigError(ValueError):
@@ -31,7 +32,8 @@ class SolverConfig:
     cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
     integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two) | symplectic
     cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench.py)
-    neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi (support/dp)^2, rounded up to 8
+    neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi ((support + skin)/dp)^2, rounded up to 8
+    neighbour_skin: float = 0.3    # [dp] the lists' margin (Verlet lists, tools/bench.py); 0: rebuilt every step
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)
@@ -65,6 +67,9 @@ class SolverConfig:
             raise ConfigError(f"eta must be a non-negative number, got {self.eta!r}")
         if not (isinstance(self.neighbour_capacity, int) and self.neighbour_capacity >= 0):
             raise ConfigError(f"neighbour_capacity must be a non-negative integer, got {self.neighbour_capacity!r}")
+        if not (isinstance(self.neighbour_skin, (int, float)) and math.isfinite(self.neighbour_skin)
+                and 0 <= self.neighbour_skin <= MAX_SKIN):
+            raise ConfigError(f"neighbour_skin must be between 0 and {MAX_SKIN} dp, got {self.neighbour_skin!r}")
         if not (math.isfinite(self.nu) and self.nu >= 0):
             raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
         return self

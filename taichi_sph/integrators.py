@@ -31,6 +31,12 @@ Part. Mech. 9:867-895; JSphCpu::ComputeSymplecticPre and ComputeSymplecticCorr i
         v^{n+1} = v^n + dt a^h,  x^{n+1} = x^n + dt/2 (v^n + v^{n+1})  (= x^h + dt/2 v^{n+1})
         rho^{n+1} = rho^n (2 - eps)/(2 + eps),  eps = -(drho/dt)^h / rho^h dt
 Two rate evaluations and two binnings a step: about twice the midpoint's cost (tools/bench.py).
+
+"bin" above is the binning, the permutation by cell and the neighbour lists when the solver says
+the lists must be rebuilt (`rebuild`, solver.py: every step with no skin, else when a particle
+may have moved more than skin/2 since the last build); otherwise the lists of the last build
+serve. Every step's last loop also runs the guard and the time step's reductions
+(particle_kernels.py) on the state it has just written.
 """
 import taichi as ti
 
@@ -45,14 +51,16 @@ class Integrator:
     def __init__(self, solver):
         self.s = solver
 
-    def _bin(self, kernel):
-        """Runs a binning kernel(with_list); timed runs launch the list build apart."""
+    def _stage(self, kernel, rebuild):
+        """Runs a stage kernel(rebuild, with_list); timed runs launch the list build apart."""
         s = self.s
-        if s.timed:
-            s._phase("binning", lambda: kernel(False))
+        if rebuild and s.timed:
+            s._phase("binning", lambda: kernel(True, False))
             s._phase("neighbour list", s.pairs.build)
         else:
-            kernel(True)
+            s._phase("binning", lambda: kernel(rebuild, rebuild))
+        if rebuild:
+            s.list_builds += 1
 
     def _walls_and_gradients(self, velocity_only=False):
         s = self.s
@@ -61,10 +69,11 @@ class Integrator:
         if s.muscl:
             s._phase("gradients", s._velocity_gradients if velocity_only else s._gradients)
 
-    def start(self, half_dt, with_list):
+    def start(self, half_dt, rebuild, with_list):
         raise NotImplementedError
 
-    def advance_one(self, dt):
+    def advance_one(self, dt, rebuild):
+        """One step of length dt; rebuild: bin and rebuild the lists at its first stage."""
         raise NotImplementedError
 
 
@@ -73,33 +82,41 @@ class Midpoint(Integrator):
     name = "midpoint"
 
     @ti.kernel
-    def start(self, half_dt: float, with_list: ti.template()):
-        """Predicted half-step states from the lagged rates and the drift, then the binning,
-        the EOS and the lists, fused into one launch (Taichi runs its top-level loops in order)."""
+    def start(self, half_dt: float, rebuild: ti.template(), with_list: ti.template()):
+        """Predicted half-step states from the lagged rates and the drift, with the EOS of the
+        predicted density, then (rebuild) the binning and the lists, fused into one launch
+        (Taichi runs its top-level loops in order)."""
         s = self.s
         P = s.particles
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.rho_mid[i] = P.rho[i] + half_dt * P.drho[i]
                 P.v_mid[i] = P.v[i] + half_dt * P.acc[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], half_dt)
-        s._bin_loops(with_list)
+                s._stage_pressure(i)
+        if ti.static(rebuild):
+            s._rebuild_loops(with_list)
 
     @ti.kernel
     def _rates_and_update(self, dt: float):
-        """Both rates in one pair loop, then the full step."""
+        """Both rates in one pair loop, then the full step and the guard."""
         s = self.s
         P = s.particles
+        s._reset_reductions()
         s._rates_loop()
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.v[i] += dt * P.acc[i]
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
                 s._output_pressure(i)
+                s._guard_particle(i)
+        s._pack_reductions()
 
-    def advance_one(self, dt):
-        self._bin(lambda with_list: self.start(0.5 * dt, with_list))
+    def advance_one(self, dt, rebuild):
+        self._stage(lambda rb, wl: self.start(0.5 * dt, rb, wl), rebuild)
         self._walls_and_gradients()
         self.s._phase("rates", lambda: self._rates_and_update(dt))
 
@@ -114,6 +131,7 @@ class Verlet(Midpoint):
         s = self.s
         P = s.particles
         s._momentum_loop()
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):  # kick, once every particle has its acceleration
             if P.kind[i] == FLUID:
                 v_new = P.v[i] + dt * P.acc[i]
@@ -124,16 +142,20 @@ class Verlet(Midpoint):
     def _continuity_and_finish(self, dt: float):
         s = self.s
         P = s.particles
+        s._reset_reductions()
         s._continuity_loop()
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
                 s._output_pressure(i)
+                s._guard_particle(i)
+        s._pack_reductions()
 
-    def advance_one(self, dt):
+    def advance_one(self, dt, rebuild):
         s = self.s
-        self._bin(lambda with_list: self.start(0.5 * dt, with_list))
+        self._stage(lambda rb, wl: self.start(0.5 * dt, rb, wl), rebuild)
         self._walls_and_gradients()
         s._phase("momentum", lambda: self._momentum_and_kick(dt))
         self._walls_and_gradients(velocity_only=True)  # walls mirror the corrected v^h
@@ -146,36 +168,44 @@ class Symplectic(Integrator):
     rate_evaluations = 2
 
     @ti.kernel
-    def start(self, half_dt: float, with_list: ti.template()):
+    def start(self, half_dt: float, rebuild: ti.template(), with_list: ti.template()):
         """The predictor's stage is the step's start state (half_dt plays no part), binned."""
         s = self.s
         P = s.particles
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.rho_mid[i] = P.rho[i]
                 P.v_mid[i] = P.v[i]
-        s._bin_loops(with_list)
+                s._stage_pressure(i)
+        if ti.static(rebuild):
+            s._rebuild_loops(with_list)
 
     @ti.kernel
     def _predictor(self, dt: float):
         s = self.s
         P = s.particles
         s._rates_loop()
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.rho_mid[i] = P.rho[i] + 0.5 * dt * P.drho[i]
                 P.v_mid[i] = P.v[i] + 0.5 * dt * P.acc[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
+                s._stage_pressure(i)
 
     @ti.kernel
-    def _bin_half_step(self, with_list: ti.template()):
-        self.s._bin_loops(with_list)
+    def _rebin_half_step(self, rebuild: ti.template(), with_list: ti.template()):
+        if ti.static(rebuild):
+            self.s._rebuild_loops(with_list)
 
     @ti.kernel
     def _corrector(self, dt: float):
         s = self.s
         P = s.particles
+        s._reset_reductions()
         s._rates_loop()
+        ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 v_new = P.v[i] + dt * P.acc[i]
@@ -184,13 +214,17 @@ class Symplectic(Integrator):
                 P.x[i] = s._drifted(P.x[i], v_new, 0.5 * dt)  # x^h + dt/2 v^{n+1}
                 P.v[i] = v_new
                 s._output_pressure(i)
+                s._guard_particle(i)
+        s._pack_reductions()
 
-    def advance_one(self, dt):
+    def advance_one(self, dt, rebuild):
         s = self.s
-        self._bin(lambda with_list: self.start(0.0, with_list))
+        self._stage(lambda rb, wl: self.start(0.0, rb, wl), rebuild)
         self._walls_and_gradients()
         s._phase("rates", lambda: self._predictor(dt))
-        self._bin(self._bin_half_step)
+        # the corrector's stage x^h = x^n + dt/2 v^n: a list built at x^n may need a rebuild
+        if s._half_step_needs_rebuild(dt, rebuild):
+            self._stage(self._rebin_half_step, True)
         self._walls_and_gradients()
         s._phase("rates", lambda: self._corrector(dt))
 

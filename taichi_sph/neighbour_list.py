@@ -13,29 +13,42 @@ compiler contracts the arithmetic of the two loops differently (tests/test_neigh
 No truncation: each particle has `capacity` slots. A particle with more neighbours keeps its
 true count, and the loops traverse the grid for it instead: the same neighbours, only slower.
 `statistics()` reports the largest count and how many particles overflowed.
+
+Skin (Verlet lists, SolverConfig.neighbour_skin): the list holds the neighbours closer than
+support + skin at its build and records every particle's position then (`x_built`). As long as
+no particle has moved more than skin/2 since, every pair closer than the support is in it (two
+particles approach by at most skin), so the loops keep using it and test the distance
+themselves; the solver rebuilds it (with the binning and the permutation by cell) only when the
+displacement it measures each step says so (solver.py). Skin 0: a list of the support alone,
+built every step, traversed without the test (the scheme as it was, to the last bit).
 """
 import math
 
 import taichi as ti
 
 
-def default_capacity(support, dp, margin=1.25):
-    """Slots for `margin` times the neighbours of a square lattice, pi (support/dp)^2, in
-    multiples of 8 (64 for the paper's h = 2 dp)."""
-    expected = math.pi * (support / dp) ** 2
+def default_capacity(radius, dp, margin=1.25):
+    """Slots for `margin` times the neighbours closer than `radius` (support + skin) on a square
+    lattice, pi (radius/dp)^2, in multiples of 8 (64 for the paper's h = 2 dp without skin)."""
+    expected = math.pi * (radius / dp) ** 2
     return max(8, 8 * math.ceil(margin * expected / 8))
 
 
 @ti.data_oriented
 class NeighbourList:
-    def __init__(self, grid, capacity):
+    def __init__(self, grid, capacity, serial=False):
+        """grid: the CellGrid it is built from (its skin is the list's); serial: the build loop
+        runs on one thread (small particle counts, loop_policy.py)."""
         if capacity < 1:
             raise ValueError("neighbour list: capacity must be at least 1")
         self.grid = grid
         self.n = grid.n
+        self.skin = grid.skin
+        self.serial = bool(serial)
         self.capacity = int(capacity)
         self.neighbours = ti.field(ti.i32, self.n * self.capacity)  # particle i: [i K, i K + K)
         self.count = ti.field(ti.i32, self.n)
+        self.x_built = ti.Vector.field(2, float, self.n)  # positions at the last build
         self.max_count = ti.field(ti.i32, ())
         self.overflowing = ti.field(ti.i32, ())
 
@@ -51,10 +64,12 @@ class NeighbourList:
         fuse it into its binning launch). The particle data must be permuted by the binning.
         (A branch-free build, every candidate written and only neighbours counted, measured
         2.4 times slower: the slot becomes a chain of dependent stores.)"""
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             slot = 0
-            self.grid.for_each_neighbour(i, self._record, slot)
+            self.grid.for_each_candidate(i, self._record, slot)
             self.count[i] = slot
+            self.x_built[i] = self.grid.x[i]
 
     @ti.kernel
     def build(self):
@@ -71,9 +86,22 @@ class NeighbourList:
             for k in range(c):
                 j = self.neighbours[base + k]
                 r_ij = self.grid.separation(xi, j)
-                task(i, j, r_ij, ti.sqrt(r_ij.dot(r_ij)), acc)
+                r2 = r_ij.dot(r_ij)
+                if ti.static(self.skin > 0.0):  # the list holds the skin's candidates too
+                    if r2 < self.grid.support * self.grid.support:
+                        task(i, j, r_ij, ti.sqrt(r2), acc)
+                else:
+                    task(i, j, r_ij, ti.sqrt(r2), acc)
         else:  # more neighbours than slots: the grid finds them all
             self.grid.for_each_neighbour(i, task, acc)
+
+    @ti.func
+    def displacement2(self, i):
+        """|x_i - x_i at the last build|^2 (minimum image when periodic)."""
+        d = self.grid.x[i] - self.x_built[i]
+        if ti.static(self.grid.periodic_x):
+            d[0] -= self.grid.size[0] * ti.round(d[0] / self.grid.size[0])
+        return d.dot(d)
 
     @ti.kernel
     def _statistics(self):

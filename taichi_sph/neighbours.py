@@ -38,27 +38,36 @@ def fitting_reach(lo, hi, support, reach, max_cells):
 
 @ti.data_oriented
 class CellGrid:
-    def __init__(self, positions, lo, hi, support, periodic_x=False, reach=2):
+    def __init__(self, positions, lo, hi, support, periodic_x=False, reach=2, skin=0.0, serial=False):
         """positions: the particles' Vector field; lo, hi: corners of the region covered;
-        support: kernel support radius. Cells are at least support/reach wide and a particle
-        scans (2 reach + 1)^2 cells, an area of ((2 reach + 1)/reach)^2 support^2: 9 at reach 1,
-        6.25 at 2, 5.06 at 4 (the circle is pi). The solver uses 4 (SolverConfig.cell_reach):
-        fewer rejected candidates outweigh the larger grid to bin."""
+        support: kernel support radius; skin: the neighbour lists' margin (neighbour_list.py):
+        cells are sized for the list radius support + skin. Cells are at least
+        (support + skin)/reach wide and a particle scans (2 reach + 1)^2 cells, an area of
+        ((2 reach + 1)/reach)^2 (support + skin)^2: 9 at reach 1, 6.25 at 2, 5.06 at 4 (the
+        circle is pi). The solver uses 4 (SolverConfig.cell_reach): fewer rejected candidates
+        outweigh the larger grid to bin. serial: the binning's loops run on one thread (small
+        particle counts, loop_policy.py)."""
         self.x = positions
         self.n = positions.shape[0]
         self.lo = (float(lo[0]), float(lo[1]))
         self.size = (float(hi[0] - lo[0]), float(hi[1] - lo[1]))
         self.support = float(support)
+        self.skin = float(skin)
+        self.cutoff = self.support + self.skin  # the radius the lists hold
         self.periodic_x = bool(periodic_x)
         self.reach = int(reach)
+        self.serial = bool(serial)
         if self.reach < 1:
             raise ValueError("neighbour grid: reach must be at least 1")
+        if self.skin < 0:
+            raise ValueError("neighbour grid: skin must be non-negative")
         if self.size[0] <= 0 or self.size[1] <= 0:
             raise ValueError("neighbour grid: empty region")
-        if self.periodic_x and self.size[0] < 2.0 * support:
+        if self.periodic_x and self.size[0] < 2.0 * self.cutoff:
             raise ValueError(
-                f"periodic length {self.size[0]:g} is shorter than two kernel supports ({2 * support:g})")
-        cell_min = support / self.reach
+                f"periodic length {self.size[0]:g} is shorter than twice the kernel support and the "
+                f"neighbour lists' skin ({2 * self.cutoff:g})")
+        cell_min = self.cutoff / self.reach
         self.nx = max(1, int(math.floor(self.size[0] / cell_min)))
         self.ny = max(1, int(math.floor(self.size[1] / cell_min)))
         self.cell_w = (self.size[0] / self.nx, self.size[1] / self.ny)
@@ -99,6 +108,7 @@ class CellGrid:
         # 1. count, each particle taking a rank in its cell (the counts are all zero here:
         # they start so, and step 2c clears each one once it has been used)
         self.outside[None] = 0
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             p = self.x[i]
             if not self.inside(p):
@@ -107,6 +117,7 @@ class CellGrid:
             c = cc[1] * self.nx + cc[0]
             self.particle_cell[i] = c
             self.rank_in_cell[i] = ti.atomic_add(self.cell_count[c], 1)
+        ti.loop_config(serialize=self.serial)
         for b in range(self.n_blocks):  # 2a. block totals and largest cells, in parallel
             total = 0
             largest = 0
@@ -128,6 +139,7 @@ class CellGrid:
                 t = self.block_sum[b]
                 self.block_sum[b] = self.block_sum[self.n_blocks]
                 self.block_sum[self.n_blocks] += t
+        ti.loop_config(serialize=self.serial)
         for b in range(self.n_blocks):  # 2c. scan inside each block, in parallel
             running = self.block_sum[b]
             for k in range(SCAN_BLOCK):
@@ -137,8 +149,10 @@ class CellGrid:
                     running += self.cell_count[c]
                     self.cell_count[c] = 0  # ready for the next binning
         self.cell_start[self.n_cells] = self.block_sum[self.n_blocks]
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):  # 3. scatter
             self.order[self.cell_start[self.particle_cell[i]] + self.rank_in_cell[i]] = i
+        ti.loop_config(serialize=self.serial)
         for c in range(self.n_cells):  # 4. stable order inside each cell (insertion sort)
             s = self.cell_start[c]
             e = self.cell_start[c + 1]
@@ -166,19 +180,29 @@ class CellGrid:
         return r_ij
 
     @ti.func
-    def _visit(self, i, xi, k0, k1, task: ti.template(), acc: ti.template()):
-        support2 = self.support * self.support
+    def _visit(self, i, xi, k0, k1, radius: ti.template(), task: ti.template(), acc: ti.template()):
+        radius2 = radius * radius
         for j in range(k0, k1):
             r_ij = self.separation(xi, j)
             r2 = r_ij.dot(r_ij)
-            if r2 < support2 and j != i:
+            if r2 < radius2 and j != i:
                 task(i, j, r_ij, ti.sqrt(r2), acc)
 
     @ti.func
     def for_each_neighbour(self, i, task: ti.template(), acc: ti.template()):
         """Calls task(i, j, r_ij, r, acc) for every j != i closer than the support, with
         r_ij = r_i - r_j (minimum image when periodic). Requires the particle data to be
-        permuted by the last `bin()`'s order."""
+        permuted by the last `bin()`'s order; the particles may have moved up to skin/2 since
+        (the cells are sized for support + skin)."""
+        self._scan(i, self.support, task, acc)
+
+    @ti.func
+    def for_each_candidate(self, i, task: ti.template(), acc: ti.template()):
+        """As for_each_neighbour, for every j != i closer than support + skin (the list build)."""
+        self._scan(i, self.cutoff, task, acc)
+
+    @ti.func
+    def _scan(self, i, radius: ti.template(), task: ti.template(), acc: ti.template()):
         xi = self.x[i]
         cc = self.cell_coords(xi)
         R = ti.static(self.reach)
@@ -190,7 +214,7 @@ class CellGrid:
                 if cy >= 0 and cy < self.ny:
                     for piece in range(3):
                         first, end = self._periodic_piece(cy * self.nx, cc[0], piece)
-                        self._visit(i, xi, self.cell_start[first], self.cell_start[end], task, acc)
+                        self._visit(i, xi, self.cell_start[first], self.cell_start[end], radius, task, acc)
         else:
             for dy in range(-R, R + 1):
                 cy = cc[1] + dy
@@ -198,7 +222,7 @@ class CellGrid:
                     row = cy * self.nx
                     lo = ti.max(cc[0] - R, 0)
                     hi = ti.min(cc[0] + R, self.nx - 1)
-                    self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], task, acc)
+                    self._visit(i, xi, self.cell_start[row + lo], self.cell_start[row + hi + 1], radius, task, acc)
 
     @ti.func
     def _periodic_piece(self, row, cx, piece):

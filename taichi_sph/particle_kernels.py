@@ -49,17 +49,30 @@ class ParticleKernels(PairPhysics):
         return y
 
     @ti.func
-    def _bin_loops(self, with_list: ti.template()):
-        """Binning, the permutation by cell, the EOS of the stage density and the neighbour
-        lists (top-level loops: an integrator fuses them into its launch)."""
+    def _stage_pressure(self, i):
+        """p of the stage density, the p the pair loops use (linear EOS)."""
         P = self.particles
+        P.p[i] = self.c0 * self.c0 * (self.dens[i] - self.rho0)
+
+    @ti.func
+    def _rebuild_loops(self, with_list: ti.template()):
+        """Binning, the permutation by cell and the neighbour lists (top-level loops: an
+        integrator fuses them into its launch; with_list False: the caller builds the lists
+        apart, as timed runs do)."""
         self.grid.bin_loops()
-        P.permute_loops(self.grid.order)
-        for i in range(self.n):
-            if P.kind[i] == FLUID:
-                P.p[i] = self.c0 * self.c0 * (self.dens[i] - self.rho0)  # linear EOS
+        self.particles.permute_loops(self.grid.order)
+        if ti.static(self.collect_beta):  # a rebuild between steps keeps the last step's record
+            for k in range(self.n):
+                self.beta_stats_tmp[k] = self.beta_stats[self.grid.order[k]]
+            for k in range(self.n):
+                self.beta_stats[k] = self.beta_stats_tmp[k]
         if ti.static(with_list):
             self.pairs.build_loops()
+
+    @ti.kernel
+    def _rebuild(self):
+        """Bins, permutes and rebuilds the lists at the current positions, between steps."""
+        self._rebuild_loops(True)
 
     @ti.func
     def _output_pressure(self, i):
@@ -71,6 +84,7 @@ class ParticleKernels(PairPhysics):
     @ti.kernel
     def _wall_states(self):
         P = self.particles
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             if P.kind[i] == WALL:
                 acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
@@ -83,6 +97,7 @@ class ParticleKernels(PairPhysics):
     @ti.kernel
     def _gradients(self):
         P = self.particles
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             P.grad_p[i] = ti.Vector.zero(float, 2)
             P.grad_v[i] = ti.Matrix.zero(float, 2, 2)
@@ -106,6 +121,7 @@ class ParticleKernels(PairPhysics):
     @ti.kernel
     def _velocity_gradients(self):
         P = self.particles
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 g = ti.Matrix.zero(float, 2, 2)
@@ -123,6 +139,7 @@ class ParticleKernels(PairPhysics):
         """a and drho/dt of every fluid particle from one fused pair loop (eqs. 3, 4), at the
         stage states; with collect_beta, each pair's beta of the force goes to beta_stats."""
         P = self.particles
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 acc = self._zero_rate_acc()
@@ -137,6 +154,7 @@ class ParticleKernels(PairPhysics):
     def _momentum_loop(self):
         """a of every fluid particle (eq. 4) at the stage states, alone (verlet)."""
         P = self.particles
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 acc = self._zero_momentum_acc()
@@ -152,6 +170,7 @@ class ParticleKernels(PairPhysics):
     def _continuity_loop(self):
         """drho/dt of every particle (eq. 3) at the stage states, alone (verlet); 0 for walls."""
         P = self.particles
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             d = 0.0
             if P.kind[i] == FLUID:
@@ -159,30 +178,61 @@ class ParticleKernels(PairPhysics):
             P.drho[i] = d * self.dens[i]
 
     # ------------------------------------------------------------ guard
-    @ti.kernel
-    def _check(self) -> ti.i32:
-        """Guard and time-step reductions in one pass over the particles, on the device."""
-        P = self.particles
+    # The guard and the time step's reductions run inside the last loop of every step (and
+    # of the shift), on the state that loop has just written; the step's kernel packs them
+    # into `reduction`, which the solver reads once a step (one field read, solver.py).
+    @ti.func
+    def _reset_reductions(self):
         self.status[None] = OK
         self.status_index[None] = -1
         self.max_speed2[None] = 0.0
         self.max_acc2[None] = 0.0
         self.max_pressure[None] = -1e30
+        self.max_displacement2[None] = 0.0
+
+    @ti.func
+    def _guard_particle(self, i):
+        """The guard of one fluid particle, and its share of the reductions: max |v|^2, max
+        |a|^2, max p and max squared displacement since the lists' build."""
+        P = self.particles
+        x, v, rho, a = P.x[i], P.v[i], P.rho[i], P.acc[i]
+        s = x[0] + x[1] + v[0] + v[1] + rho + a[0] + a[1]
+        code = OK
+        if not (s == s and ti.abs(s) < 1e30):  # NaN fails s == s
+            code = NON_FINITE
+        elif ti.abs(rho / self.rho0 - 1.0) > self.density_band:
+            code = DENSITY_OUT_OF_BAND
+        elif not self.grid.inside(x):
+            code = LEFT_DOMAIN
+        if code != OK:
+            if ti.atomic_max(self.status[None], code) < code:
+                self.status_index[None] = i
+        ti.atomic_max(self.max_speed2[None], v.dot(v))
+        ti.atomic_max(self.max_acc2[None], a.dot(a))
+        ti.atomic_max(self.max_pressure[None], P.p[i])
+        ti.atomic_max(self.max_displacement2[None], self.pairs.displacement2(i))
+
+    @ti.func
+    def _pack_reductions(self):
+        """(status, max |v|^2, max |a|^2, max p, max displacement^2) into `reduction`; a
+        particle the last binning found outside the grid is LEFT_DOMAIN."""
+        if self.status[None] == OK and self.grid.outside[None] > 0:
+            self.status[None] = LEFT_DOMAIN
+        self.reduction[None] = ti.Vector([ti.cast(self.status[None], float), self.max_speed2[None],
+                                          self.max_acc2[None], self.max_pressure[None],
+                                          self.max_displacement2[None]])
+
+    @ti.func
+    def _guard_loop(self):
+        P = self.particles
+        ti.loop_config(serialize=self.serial_cheap)
         for i in range(self.n):
             if P.kind[i] == FLUID:
-                x, v, rho, a = P.x[i], P.v[i], P.rho[i], P.acc[i]
-                s = x[0] + x[1] + v[0] + v[1] + rho + a[0] + a[1]
-                code = OK
-                if not (s == s and ti.abs(s) < 1e30):  # NaN fails s == s
-                    code = NON_FINITE
-                elif ti.abs(rho / self.rho0 - 1.0) > self.density_band:
-                    code = DENSITY_OUT_OF_BAND
-                elif not self.grid.inside(x):
-                    code = LEFT_DOMAIN
-                if code != OK:
-                    if ti.atomic_max(self.status[None], code) < code:
-                        self.status_index[None] = i
-                ti.atomic_max(self.max_speed2[None], v.dot(v))
-                ti.atomic_max(self.max_acc2[None], a.dot(a))
-                ti.atomic_max(self.max_pressure[None], P.p[i])
-        return self.status[None]
+                self._guard_particle(i)
+
+    @ti.kernel
+    def _check(self):
+        """The guard and the reductions alone, on the current state (start-up, tests)."""
+        self._reset_reductions()
+        self._guard_loop()
+        self._pack_reductions()

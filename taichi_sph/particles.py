@@ -15,8 +15,9 @@ class Particles:
     `pid` is each particle's original index; the arrays are permuted by cell when binning.
     """
 
-    def __init__(self, n, muscl=False):
+    def __init__(self, n, muscl=False, serial=False):
         self.n = int(n)
+        self.serial = bool(serial)  # the permutation's loops on one thread (loop_policy.py)
         self.x = ti.Vector.field(2, float, self.n)
         self.v = ti.Vector.field(2, float, self.n)
         self.rho = ti.field(float, self.n)
@@ -31,6 +32,9 @@ class Particles:
         self._rho_tmp = ti.field(float, self.n)
         self._kind_tmp = ti.field(ti.i32, self.n)
         self._pid_tmp = ti.field(ti.i32, self.n)
+        self._p_tmp = ti.field(float, self.n)
+        self._drho_tmp = ti.field(float, self.n)
+        self._acc_tmp = ti.Vector.field(2, float, self.n)
         self.muscl = muscl
         # the stage states of the integrators (half-step predictions): what the pair loops read
         self.v_mid = ti.Vector.field(2, float, self.n)
@@ -68,9 +72,11 @@ class Particles:
 
     @ti.func
     def permute_loops(self, order: ti.template()):
-        """Reorders the persistent state so that new[k] = old[order[k]] (two parallel loops,
-        callable at the top level of a kernel). Pressure, rates and gradients are recomputed
-        after every binning and need no copy."""
+        """Reorders the state so that new[k] = old[order[k]] (two loops, callable at the top
+        level of a kernel): the persistent state, the stage states, the pressure and the rates
+        (the next step's prediction reads them; a list rebuilt between steps keeps them).
+        Gradients and wall states are recomputed after every binning and need no copy."""
+        ti.loop_config(serialize=self.serial)
         for k in range(self.n):
             o = order[k]
             self._x_tmp[k] = self.x[o]
@@ -80,6 +86,10 @@ class Particles:
             self._pid_tmp[k] = self.pid[o]
             self._v_mid_tmp[k] = self.v_mid[o]
             self._rho_mid_tmp[k] = self.rho_mid[o]
+            self._p_tmp[k] = self.p[o]
+            self._drho_tmp[k] = self.drho[o]
+            self._acc_tmp[k] = self.acc[o]
+        ti.loop_config(serialize=self.serial)
         for k in range(self.n):
             self.x[k] = self._x_tmp[k]
             self.v[k] = self._v_tmp[k]
@@ -88,6 +98,9 @@ class Particles:
             self.pid[k] = self._pid_tmp[k]
             self.v_mid[k] = self._v_mid_tmp[k]
             self.rho_mid[k] = self._rho_mid_tmp[k]
+            self.p[k] = self._p_tmp[k]
+            self.drho[k] = self._drho_tmp[k]
+            self.acc[k] = self._acc_tmp[k]
 
     @ti.kernel
     def permute(self, order: ti.template()):

@@ -93,15 +93,22 @@ class Shifting:
         self.s = solver
         self.surface = surface
 
+    def shift(self, speed2=None):
+        """Shifts the fluid particles; speed2: the max |v|^2 over the fluid that sets the Mach
+        number, the guard's at the start of the step (default: its last, Solver.check)."""
+        self._shift(self.s._v_max2 if speed2 is None else speed2)
+
     @ti.kernel
-    def shift(self):
+    def _shift(self, speed2: float):
         """Detection (two gathers with the current positions), then each fluid particle's shift
-        from its own fields only, applied in the same loop (no particle reads another's new x)."""
+        from its own fields only, applied in the same loop (no particle reads another's new x),
+        which also guards the shifted state."""
         S = self.s
         P = S.particles
         F = self.surface
         F.detect_loops()
-        mach = ti.sqrt(S.max_speed2[None]) / S.c0  # the guard's max |v| over the fluid, at t^n
+        mach = ti.sqrt(speed2) / S.c0
+        S._reset_reductions()
         for i in range(S.n):
             if P.kind[i] == FLUID:
                 d = shift_of(F.grad_c[i], mach, S.cfg.cfl, S.h)
@@ -111,3 +118,5 @@ class Shifting:
                 P.x[i] = S._drifted(P.x[i], d, 1.0)
                 P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
                 S._output_pressure(i)
+                S._guard_particle(i)
+        S._pack_reductions()

@@ -15,6 +15,7 @@ from .free_surface import FreeSurface
 from .shifting import Shifting
 from .config import SolverConfig
 from .kernel import SUPPORT_FACTOR
+from .loop_policy import cheap_loops_serial, pair_loops_serial
 from .neighbour_list import NeighbourList, default_capacity
 from .neighbours import CellGrid, fitting_reach
 from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
@@ -31,7 +32,9 @@ class Solver(ParticleKernels):
         self.n = len(kind)
         self.n_fluid = int(np.sum(kind == FLUID))
         self.has_walls = bool(np.any(kind == WALL))
-        self.particles = Particles(self.n, muscl=cfg.muscl)
+        self.serial_cheap = cheap_loops_serial(self.n)  # compile-time: small runs (loop_policy.py)
+        self.serial_pairs = pair_loops_serial(self.n)
+        self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap)
         self.particles.load(x, v, rho, kind)
         # the velocity and density the pair loops read: the stage states of the integrator
         self.vel = self.particles.v_mid
@@ -43,12 +46,19 @@ class Solver(ParticleKernels):
         if cfg.shifting != "none":
             self.shifter = Shifting(self, self.free_surface)
         support = SUPPORT_FACTOR * cfg.h
+        self.skin = cfg.neighbour_skin * cfg.dp  # [m]; 0: lists rebuilt every step
+        if cfg.periodic_x:  # the minimum image holds a pair once while support + skin <= length/2
+            self.skin = min(self.skin, max(0.0, 0.5 * (cfg.domain_hi[0] - cfg.domain_lo[0]) - support))
         # at most ~8 cells a particle: a long jet run's region is large and mostly empty
-        reach = fitting_reach(cfg.domain_lo, cfg.domain_hi, support, cfg.cell_reach, max(8 * self.n, 100_000))
+        reach = fitting_reach(cfg.domain_lo, cfg.domain_hi, support + self.skin, cfg.cell_reach,
+                              max(8 * self.n, 100_000))
         self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi, support,
-                             periodic_x=cfg.periodic_x, reach=reach)
-        # every pair loop of a step runs over this list, built right after the binning
-        self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support, cfg.dp))
+                             periodic_x=cfg.periodic_x, reach=reach, skin=self.skin, serial=self.serial_cheap)
+        # every pair loop runs over this list, rebuilt with the binning when the particles have
+        # moved enough (_list_needs_rebuild)
+        self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
+                                   serial=self.serial_pairs)
+        self.list_builds = 0
         # compile-time constants of the kernels
         self.h = cfg.h
         self.c0 = float(cfg.c0)
@@ -68,10 +78,15 @@ class Solver(ParticleKernels):
         self.max_speed2 = ti.field(float, ())
         self.max_acc2 = ti.field(float, ())
         self.max_pressure = ti.field(float, ())
+        self.max_displacement2 = ti.field(float, ())
+        # (status, max |v|^2, max |a|^2, max p, max displacement^2) of the last guarded state
+        self.reduction = ti.Vector.field(5, float, ())
+        self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0
         self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
         self.peak_time = 0.0
         if self.collect_beta:  # per-particle min/max/sum/count of beta over its pairs, in the forces
             self.beta_stats = ti.Vector.field(4, float, self.n)
+            self.beta_stats_tmp = ti.Vector.field(4, float, self.n)  # for the permutation
         self.time = 0.0
         self.steps = 0
         self.dt = 0.0
@@ -96,31 +111,79 @@ class Solver(ParticleKernels):
 
     def _start_stage(self, half_dt, with_list):
         """The integrator's first stage: its predicted states (none when half_dt = 0), the
-        binning, the EOS and the lists (tests use it to bin at the current state)."""
-        self.integrator.start(half_dt, with_list)
+        EOS, the binning and the lists (tests use it to bin at the current state)."""
+        self.integrator.start(half_dt, True, with_list)
+        self.list_builds += 1
 
-    def _advance_one(self, dt):
-        self.integrator.advance_one(dt)
+    # ---------------------------------------------------------------- neighbour lists
+    def _list_needs_rebuild(self, dt):
+        """Whether the step's pair loops could see a pair the lists lack: each particle is, at
+        the step's stages, at most |x^n - x_built| + dt/2 |v^n| from where the lists were built
+        (x^h = x^n + dt/2 v^n for all three integrators); the lists hold every pair while that
+        stays under skin/2 (both particles of a pair may move towards each other)."""
+        if self.list_builds == 0 or self.skin == 0.0:
+            return True
+        reach = math.sqrt(max(self._displacement2, 0.0)) + 0.5 * dt * math.sqrt(max(self._v_max2, 0.0))
+        return reach > 0.499 * self.skin  # a margin for the round-off of the positions
+
+    def _half_step_needs_rebuild(self, dt, rebuilt_at_start):
+        """Symplectic corrector: lists built at x^n hold the pairs of x^h = x^n + dt/2 v^n while
+        dt/2 max|v| < skin/2; lists built earlier were vouched for by _list_needs_rebuild."""
+        if self.skin == 0.0:
+            return True
+        return rebuilt_at_start and 0.5 * dt * math.sqrt(max(self._v_max2, 0.0)) > 0.499 * self.skin
+
+    def ensure_lists_current(self):
+        """Rebuilds the lists (binning and permutation included) if a particle has moved more
+        than skin/2 since their build, so that a loop at the current positions (free surface,
+        shifting, diagnostics) sees every pair. With no skin the lists of the step's stage
+        serve as before (they miss nothing the step's drift did not move across the support)."""
+        if self.skin > 0.0 and self.list_builds > 0 and self._displacement2 > (0.499 * self.skin) ** 2:
+            self._phase("binning", self._rebuild)
+            self.list_builds += 1
+            self._displacement2 = 0.0
+
+    # ---------------------------------------------------------------- steps
+    def _advance_one(self, dt, rebuild=None):
+        v_max2_start = self._v_max2
+        self.integrator.advance_one(dt, self._list_needs_rebuild(dt) if rebuild is None else rebuild)
+        self._read_reductions()
         if self.shifter is not None and dt > 0.0:  # a position change after the step
-            self._phase("shifting", self.shifter.shift)
+            self.ensure_lists_current()
+            self._phase("shifting", lambda: self.shifter.shift(v_max2_start))
+            self._read_reductions()
+
+    def _read_reductions(self):
+        """The guard's status and the reductions of the last guarded state: one field read."""
+        r = self.reduction[None]
+        self._status, self._v_max2, self._a_max2 = int(r[0]), float(r[1]), float(r[2])
+        self._p_max, self._displacement2 = float(r[3]), float(r[4])
 
     def initialize(self):
         """Binning, pressure and rates at t = 0 (a zero-length step), so that the first
-        predicted states are consistent; compiles every kernel outside the timed loop."""
-        self._advance_one(0.0)
+        predicted states are consistent; compiles every kernel outside the timed loop. The
+        lists are built anew: the state may have been loaded since the last step."""
+        self._advance_one(0.0, rebuild=True)
+        if self.skin > 0.0:  # the step without a rebuild, and the rebuild between steps, compiled now
+            self._advance_one(0.0, rebuild=False)
+            self._rebuild()
+            self.list_builds += 1
         return self.check()
 
     def check(self):
-        """Runs the guard; returns (code, message or None)."""
+        """Runs the guard on the current state; returns (code, message or None)."""
         t0 = time.perf_counter()
-        code = self._check()
-        if code == OK and self.grid.outside[None] > 0:
-            code = LEFT_DOMAIN
+        self._check()
+        self._read_reductions()
         self.phase_seconds["guard"] += time.perf_counter() - t0
+        return self._verdict()
+
+    def _verdict(self):
+        """(code, message or None) of the last guarded state; tracks the pressure peak."""
+        code = self._status
         if code == OK:
-            p_max = self.max_pressure[None]
-            if p_max > self.peak_pressure:
-                self.peak_pressure, self.peak_time = p_max, self.time
+            if self._p_max > self.peak_pressure:
+                self.peak_pressure, self.peak_time = self._p_max, self.time
             return OK, None
         i = self.status_index[None]
         if i < 0:
@@ -133,8 +196,8 @@ class Solver(ParticleKernels):
     def time_step(self):
         """dt from the acoustic CFL, the viscous limit and the force limit (docs/scheme.md §8)."""
         cfg = self.cfg
-        v_max = math.sqrt(max(self.max_speed2[None], 0.0))
-        a_max = math.sqrt(max(self.max_acc2[None], 0.0))
+        v_max = math.sqrt(max(self._v_max2, 0.0))
+        a_max = math.sqrt(max(self._a_max2, 0.0))
         dt = cfg.cfl * self.h / (self.c0 + v_max)
         if self.viscous:
             dt = min(dt, 0.125 * self.h * self.h / cfg.nu)
@@ -150,11 +213,10 @@ class Solver(ParticleKernels):
 
     def advance(self, t_target, on_step=None):
         """Steps until t_target (the last step is shortened to land on it). Returns
-        (code, message); stops at the first guard trip."""
-        while self.time < t_target - 1e-12 * max(1.0, t_target):
-            code, msg = self.check()
-            if code != OK:
-                return code, msg
+        (code, message); stops at the first guard trip: every step guards the state it
+        writes (particle_kernels.py), so a run stops at the very step that trips it."""
+        code, msg = self._verdict()
+        while code == OK and self.time < t_target - 1e-12 * max(1.0, t_target):
             dt = self.time_step()
             if self.dt_first is None:
                 self.dt_first = dt
@@ -163,7 +225,10 @@ class Solver(ParticleKernels):
             self.step(min(dt, t_target - self.time))
             if on_step is not None:
                 on_step(self)
-        return self.check()
+            code, msg = self._verdict()
+        if code == OK:
+            self.ensure_lists_current()  # what is read next (snapshots) is at these positions
+        return code, msg
 
     def beta_statistics(self):
         """Per-particle (min, max, mean, count) of beta over the particle's pairs, as the last

@@ -1,0 +1,133 @@
+"""Neighbour lists with a skin (Verlet lists, SolverConfig.neighbour_skin): no pair closer than
+the support is ever missed at any stage of a step, under fast motion too; the lists are reused
+(rebuilt only when the displacement says so); the physics is that of lists rebuilt every step
+to round-off, and exactly that with no skin."""
+import numpy as np
+import pytest
+import taichi as ti
+
+from taichi_sph.config import SolverConfig
+from taichi_sph.kernel import SUPPORT_FACTOR
+from taichi_sph.particles import FLUID
+
+DP, C0, RHO0 = 0.01, 20.0, 1000.0
+
+
+@ti.data_oriented
+class ListProbe:
+    """Per particle: how many neighbours the lists hand to a pair loop, and the sum of their pids."""
+
+    def __init__(self, solver):
+        self.s = solver
+        self.out = ti.Vector.field(2, ti.i32, solver.n)
+
+    @ti.func
+    def _task(self, i, j, r_ij, r, acc: ti.template()):
+        acc += ti.Vector([1, self.s.particles.pid[j]])
+
+    @ti.kernel
+    def _run(self):
+        for i in range(self.s.n):
+            acc = ti.Vector([0, 0])
+            self.s.pairs.for_each_neighbour(i, self._task, acc)
+            self.out[i] = acc
+
+    def pairs(self):
+        self._run()
+        return self.out.to_numpy()
+
+
+def brute_force_pairs(x, pid, support):
+    """(count, sum of neighbour pids) per particle, from all pair distances."""
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    near = (d < support) & ~np.eye(len(x), dtype=bool)
+    return near.sum(axis=1), (near * pid[None, :]).sum(axis=1)
+
+
+def scattered_block(rng, n_side=20, speed=4.0):
+    """A block of fluid with jittered positions and random velocities up to `speed` (U/c0 0.2):
+    pairs approach and separate at up to 2 speed, a good part of the skin every step."""
+    g = (np.arange(n_side) + 0.5) * DP
+    gx, gy = np.meshgrid(g, g, indexing="ij")
+    x = np.column_stack([gx.ravel(), gy.ravel()]) + rng.uniform(-0.2, 0.2, (n_side * n_side, 2)) * DP
+    angle = rng.uniform(0, 2 * np.pi, len(x))
+    v = speed * rng.uniform(0.2, 1.0, len(x))[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+    return x, v
+
+
+def make_solver(x, v, skin, integrator="midpoint"):
+    from taichi_sph.solver import Solver
+    cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.5, -0.5), domain_hi=(0.7, 0.7),
+                       integrator=integrator, neighbour_skin=skin, density_band=0.9)
+    n = len(x)
+    return Solver(cfg, x, v, np.full(n, RHO0), np.full(n, FLUID))
+
+
+@pytest.mark.parametrize("integrator", ["midpoint", "symplectic"])
+def test_no_pair_inside_the_support_is_missed_under_fast_motion(integrator):
+    """At every stage where a pair loop runs (midpoint: x^h; symplectic: x^n and x^h), the
+    lists hand each particle exactly the neighbours a brute-force search finds."""
+    rng = np.random.default_rng(3)
+    x, v = scattered_block(rng)
+    s = make_solver(x, v, skin=0.3, integrator=integrator)
+    probe = ListProbe(s)
+    support = SUPPORT_FACTOR * s.cfg.h
+    checked = []
+
+    def check_stage():
+        got = probe.pairs()
+        pos, pid = s.particles.x.to_numpy(), s.particles.pid.to_numpy()
+        count, pid_sum = brute_force_pairs(pos, pid, support)
+        assert np.array_equal(got[:, 0], count), f"missed or extra pairs at stage {len(checked)}"
+        assert np.array_equal(got[:, 1], pid_sum)
+        checked.append(int(count.sum()))
+
+    kernels = ("_rates_and_update",) if integrator == "midpoint" else ("_predictor", "_corrector")
+    for name in kernels:  # check right before each pair loop of the step, at its positions
+        original = getattr(s.integrator, name)
+
+        def wrapped(dt, _original=original):
+            check_stage()
+            return _original(dt)
+        setattr(s.integrator, name, wrapped)
+    code, msg = s.initialize()
+    assert code == 0, msg
+    builds0 = s.list_builds
+    steps = 30
+    for _ in range(steps):
+        s.step(s.time_step())
+        code, msg = s._verdict()
+        assert code == 0, msg
+    rebuilds = s.list_builds - builds0
+    assert 2 <= rebuilds < steps * len(kernels), rebuilds  # the skin is used, and outrun often
+    assert len(checked) >= steps * len(kernels) and min(checked) > 0
+
+
+def test_lists_are_reused_and_the_physics_is_that_of_every_step_lists():
+    """Slow flow: the lists last several steps; positions, velocities and densities agree with
+    lists rebuilt every step (skin 0) to round-off after 40 steps."""
+    rng = np.random.default_rng(8)
+    x, v = scattered_block(rng, speed=0.5)
+    runs = {}
+    for skin in (0.0, 0.3):
+        s = make_solver(x, v, skin)
+        assert s.initialize()[0] == 0
+        b0 = s.list_builds
+        for _ in range(40):
+            s.step(s.time_step())
+        assert s._verdict()[0] == 0
+        d = s.particles.to_numpy()
+        order = np.argsort(d["id"])
+        runs[skin] = ({k: d[k][order] for k in ("position", "velocity", "density")}, s.list_builds - b0)
+    assert runs[0.0][1] == 40
+    assert runs[0.3][1] <= 10, runs[0.3][1]  # 0.5 m/s, dt ~ 4e-4 s: 0.02 dp a step against 0.15 dp
+    for k in ("position", "velocity", "density"):
+        scale = np.max(np.abs(runs[0.0][0][k])) or 1.0
+        assert np.max(np.abs(runs[0.3][0][k] - runs[0.0][0][k])) < 1e-10 * scale, k
+
+
+def test_skin_is_refused_out_of_range():
+    from taichi_sph.config import ConfigError
+    for bad in (-0.1, 3.0, float("nan")):
+        with pytest.raises(ConfigError, match="neighbour_skin"):
+            SolverConfig(dp=DP, c0=C0, domain_lo=(0, 0), domain_hi=(1, 1), neighbour_skin=bad).validate()
