@@ -44,9 +44,12 @@ def brute_force_pairs(x, pid, support):
     return near.sum(axis=1), (near * pid[None, :]).sum(axis=1)
 
 
-def scattered_block(rng, n_side=20, speed=4.0):
-    """A block of fluid with jittered positions and random velocities up to `speed` (U/c0 0.2):
-    pairs approach and separate at up to 2 speed, a good part of the skin every step."""
+SPEED = 8.0  # [m/s] U/c0 = 0.4
+
+
+def scattered_block(rng, n_side=20, speed=SPEED):
+    """A block of fluid with jittered positions and random velocities up to `speed`: pairs
+    approach and separate at up to 2 speed, a good part of the skin every step."""
     g = (np.arange(n_side) + 0.5) * DP
     gx, gy = np.meshgrid(g, g, indexing="ij")
     x = np.column_stack([gx.ravel(), gy.ravel()]) + rng.uniform(-0.2, 0.2, (n_side * n_side, 2)) * DP
@@ -55,10 +58,10 @@ def scattered_block(rng, n_side=20, speed=4.0):
     return x, v
 
 
-def make_solver(x, v, skin, integrator="midpoint"):
+def make_solver(x, v, skin, integrator="midpoint", cfl=0.25):
     from taichi_sph.solver import Solver
     cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.5, -0.5), domain_hi=(0.7, 0.7),
-                       integrator=integrator, neighbour_skin=skin, density_band=0.9)
+                       integrator=integrator, neighbour_skin=skin, density_band=0.9, cfl=cfl)
     n = len(x)
     return Solver(cfg, x, v, np.full(n, RHO0), np.full(n, FLUID))
 
@@ -68,7 +71,8 @@ def test_no_pair_inside_the_support_is_missed_under_fast_motion(integrator):
     """At every stage where a pair loop runs (midpoint: x^h; symplectic: x^n and x^h), the
     lists hand each particle exactly the neighbours a brute-force search finds."""
     rng = np.random.default_rng(3)
-    x, v = scattered_block(rng)
+    x, v = scattered_block(rng, speed=SPEED)
+    # each particle drifts up to dt/2 |v| = 0.07 dp to a stage, half of skin/2: lists last ~2 steps
     s = make_solver(x, v, skin=0.3, integrator=integrator)
     probe = ListProbe(s)
     support = SUPPORT_FACTOR * s.cfg.h
@@ -124,6 +128,32 @@ def test_lists_are_reused_and_the_physics_is_that_of_every_step_lists():
     for k in ("position", "velocity", "density"):
         scale = np.max(np.abs(runs[0.0][0][k])) or 1.0
         assert np.max(np.abs(runs[0.3][0][k] - runs[0.0][0][k])) < 1e-10 * scale, k
+
+
+def test_rebuild_criterion_counts_the_drift_to_the_stage():
+    """Rebuild when max|x - x_built| + dt/2 max|v| passes skin/2 (hand-computed: skin 0.3 dp =
+    3 mm, so 1.5 mm): 1.0 mm + 0.4 mm stays, 1.0 mm + 0.6 mm rebuilds; no skin always rebuilds."""
+    rng = np.random.default_rng(1)
+    x, v = scattered_block(rng, n_side=4, speed=0.0)
+    s = make_solver(x, v, skin=0.3)
+    s.initialize()
+    dt = 1e-4
+    s._displacement2 = 1.0e-3 ** 2
+    s._v_max2 = 8.0 ** 2  # dt/2 |v| = 0.4 mm
+    assert not s._list_needs_rebuild(dt)
+    s._v_max2 = 12.0 ** 2  # 0.6 mm
+    assert s._list_needs_rebuild(dt)
+    s._v_max2 = 0.0
+    s._displacement2 = 1.6e-3 ** 2
+    assert s._list_needs_rebuild(dt)
+    # the symplectic corrector's stage after a rebuild at x^n: dt/2 |v| alone against skin/2
+    s._v_max2 = 20.0 ** 2  # 1.0 mm
+    assert not s._half_step_needs_rebuild(dt, True)
+    assert not s._half_step_needs_rebuild(4 * dt, False)  # not rebuilt: vouched for at the start
+    assert s._half_step_needs_rebuild(4 * dt, True)      # 4 mm
+    s0 = make_solver(x, v, skin=0.0)
+    s0.initialize()
+    assert s0._list_needs_rebuild(dt) and s0._half_step_needs_rebuild(dt, False)
 
 
 def test_skin_is_refused_out_of_range():

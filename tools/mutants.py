@@ -40,7 +40,7 @@ FAST_TESTS = (
     "tests/test_balances.py", "tests/test_output_pressure.py", "tests/test_integrators.py",
     "tests/test_pair_rates.py", "tests/test_gradients.py", "tests/test_boundary.py",
     "tests/test_golden_jets.py", "tests/test_golden_poiseuille.py", "tests/test_poiseuille.py",
-    "tests/test_jet_impact.py", "tests/test_baseline.py",
+    "tests/test_jet_impact.py", "tests/test_baseline.py", "tests/test_verlet_lists.py",
 )
 
 
@@ -129,12 +129,21 @@ MUTATIONS = (
     # guard
     M("guard: density band 10x wider", "elif ti.abs(rho / self.rho0 - 1.0) > self.density_band:",
       "elif ti.abs(rho / self.rho0 - 1.0) > 10.0 * self.density_band:"),
+    # Verlet lists
+    M("lists: the drift to the stage left out of the rebuild test",
+      "reach = math.sqrt(max(self._displacement2, 0.0)) + 0.5 * dt * math.sqrt(max(self._v_max2, 0.0))",
+      "reach = math.sqrt(max(self._displacement2, 0.0))"),
+    M("lists: the skin's candidates handed to the pair loops",
+      "if r2 < self.grid.support * self.grid.support:", "if r2 < self.grid.cutoff * self.grid.cutoff:"),
+    M("lists: displacement since the build not measured",
+      "ti.atomic_max(self.max_displacement2[None], self.pairs.displacement2(i))",
+      "ti.atomic_max(self.max_displacement2[None], 0.0)"),
     # figures of merit
     M("Poiseuille: L2 as mean |error|", '"l2_error": float(np.sqrt(np.mean(err ** 2)))',
       '"l2_error": float(np.mean(np.abs(err)))'),
     M("jets: max pressure as the 99th percentile", '"max_pressure_nondim": float(np.max(p))',
       '"max_pressure_nondim": float(np.percentile(p, 99))'),
-    M("jets: peak is the last checked maximum", "if p_max > self.peak_pressure:", "if True:"),
+    M("jets: peak is the last checked maximum", "if self._p_max > self.peak_pressure:", "if True:"),
     M("jets: reference pressure without U", "self.p_ref = self.rho0 * args.c0 * u", "self.p_ref = self.rho0 * args.c0"),
 )
 
