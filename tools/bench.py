@@ -5,6 +5,7 @@ Jets and Poiseuille, f32/f64, MUSCL off/on; --baseline runs tools/baseline_solve
 same jets side by side and prints the speed-up (package / baseline particle-steps/s).
 
     python tools/bench.py --quick --baseline               # ~10k and ~53k jets, f64, 3 repeats
+    python tools/bench.py --small --recompile              # ~3k/~10k jets, Poiseuille 330/1160, f64
     python tools/bench.py --baseline --json runs/bench/full.json
     python tools/bench.py --quick --compare runs/bench/old.json
     python tools/bench.py --scenes jets --sizes 0.01 --precision f64 --integrator midpoint verlet symplectic
@@ -26,7 +27,29 @@ the table shows the median and the min-max over the repeats. In each process:
               snapshot through io.SnapshotWriter;
   memory      ru_maxrss of the process; bytes/particle of the Taichi fields found in
               vars(solver), vars(solver.particles), vars(solver.grid),
-              vars(solver.pairs) (the neighbour lists).
+              vars(solver.pairs) (the neighbour lists);
+  list builds solver.list_builds (neighbour-list rebuilds), if the solver has it (else None):
+              the total at the end and the count within the timed window.
+A configuration that fails is not run again in later repeats (one error line each).
+
+Derived figures:
+  ms/step     per configuration: the median over the repeats of (timed seconds / timed steps);
+  fixed cost  per group of configurations that differ only in dp (same scene, solver, precision,
+              MUSCL, integrator, shifting, skin): the ordinary least-squares line through the
+              points (particles n, median seconds per step s) of the group's timed sizes,
+              s = a + b n, minimising sum (a + b n_i - s_i)^2. a [ms] is the fixed cost of a step,
+              b [ns/particle] the cost per particle (n counts every particle, walls included).
+              With two sizes it is the line through both; with one, '-'. Noise, and a step cost
+              that is not linear in n (the small runs' start, cache effects at 1M), move a: read
+              it together with the sizes it was fitted on;
+  recompile   --recompile: after the repeats, ONE more process per configuration with another c0
+              (the scene's c0 x (1.05 + 0.001 i) + (seconds of the day) x 1e-7, i the
+              configuration's index: a value no earlier run has used, so no cache holds its
+              kernels); its compile seconds as above, and the c0 it used. Today's kernels bake c0
+              in, so this is a full compile of a scheme seen before with other numbers.
+--skin S sets SolverConfig.neighbour_skin = S (in dp) in the worker (a configuration fails if
+SolverConfig has no such field); the key gets /skin-S only when it is set, so that JSON files
+without it still --compare.
 """
 import argparse
 import json
@@ -46,7 +69,10 @@ for p in (ROOT, os.path.join(ROOT, "scenes"), os.path.join(ROOT, "tools")):
 
 JET_SIZES = (0.0115, 0.005, 0.0025, 0.00115)  # 10092, 53200, 213600, 1009200 particles
 QUICK_JET_SIZES = (0.0115, 0.005)
+SMALL_JET_SIZES = (0.021, 0.0115)              # 3072, 10092 particles
 POISEUILLE_SIZES = (0.01, 0.005)               # 4320, 16640 particles (with walls)
+SMALL_POISEUILLE_SIZES = (0.04, 0.02)          # 330, 1160 particles (with walls)
+SCENE_C0 = {"jets": 20.0, "poiseuille": 10.0}  # the c0 of every timed run (--recompile: another)
 PAIR_PHASES = ("gradients", "momentum", "continuity", "rates")  # each call: one pass over the fluid's pairs
 SHORT = {"binning": "bin", "neighbour list": "list", "walls": "wall", "gradients": "grad", "momentum": "mom", "continuity": "cont"}
 MARK = "BENCH_JSON "
@@ -80,10 +106,11 @@ def taichi_field_bytes(*objects):
 def build(c):
     if c["scene"] == "jets":
         from jet_impact import JetImpact
-        scene, c0 = JetImpact(), 20.0
+        scene = JetImpact()
     else:
         from poiseuille import Poiseuille
-        scene, c0 = Poiseuille(), 10.0
+        scene = Poiseuille()
+    c0 = c.get("c0") or SCENE_C0[c["scene"]]
     args = types.SimpleNamespace(dp=c["dp"], speed=1.0, t_end=c["t_end"], c0=c0, h_factor=2.0, beta=c["beta"],
                                  eta=3.0, muscl=c["muscl"], cfl=0.25, beta_stats=False)
     if c.get("integrator"):
@@ -94,11 +121,18 @@ def build(c):
 
 def worker(c):
     import numpy as np
+    if c.get("skin") is not None:  # checked before Taichi starts: fails fast, in one line
+        import dataclasses
+        from taichi_sph.config import ConfigError, SolverConfig
+        if "neighbour_skin" not in {f.name for f in dataclasses.fields(SolverConfig)}:
+            raise ConfigError(f"--skin {c['skin']:g}: this taichi_sph's SolverConfig has no field neighbour_skin")
     from taichi_sph import backend
     extra = {"cpu_max_num_threads": c["threads"]} if c.get("threads") else {}
     arch = backend.init(c["arch"], c["precision"], quiet=True, **extra)
     import taichi as ti
     cfg, x, v, rho, kind = build(c)
+    if c.get("skin") is not None:
+        cfg.neighbour_skin = float(c["skin"])
     base = c["solver"] == "baseline"
     if base:
         from baseline_solver import BaselineSolver as Solver
@@ -106,7 +140,7 @@ def worker(c):
         from taichi_sph.solver import Solver
     s = Solver(cfg, x, v, rho, kind)
     r = {"arch": arch, "particles": s.n, "offline_cache": bool(ti.lang.impl.current_cfg().offline_cache),
-         "integrator": "predictor-corrector" if base else getattr(cfg, "integrator", "verlet")}
+         "integrator": "predictor-corrector" if base else getattr(cfg, "integrator", "verlet"), "c0": cfg.c0}
 
     def advance(t):
         out = s.advance(t)
@@ -129,12 +163,14 @@ def worker(c):
     advance(s.time + s.time_step())  # the first step compiles what initialize() did not
     ti.sync()
     r["compile_seconds"] = compile_s + time.perf_counter() - t0
+    if c.get("compile_only"):  # --recompile: the compile is all it measures
+        return r
     for _ in range(c["warmup"]):
         advance(s.time + s.time_step())
     if c["scene"] == "jets" and c.get("t_start", 0.0) > s.time:  # untimed, to a later flow state
         advance(c["t_start"])
     ti.sync()
-    steps0 = s.steps
+    steps0, builds0 = s.steps, getattr(s, "list_builds", None)
     t0 = time.perf_counter()
     if c["scene"] == "jets":
         advance(min(c["t_end"], s.time + c["max_steps"] * s.time_step()))
@@ -142,8 +178,9 @@ def worker(c):
         advance(s.time + c["poiseuille_steps"] * s.time_step())
     ti.sync()
     sec = time.perf_counter() - t0
-    steps = s.steps - steps0
-    r.update(steps=steps, seconds=sec, time_reached=s.time, particle_steps_per_s=s.n * steps / sec)
+    steps, builds = s.steps - steps0, getattr(s, "list_builds", None)
+    r.update(steps=steps, seconds=sec, time_reached=s.time, particle_steps_per_s=s.n * steps / sec,
+             list_builds=builds, list_builds_timed=None if builds is None else builds - builds0)
     if c["scene"] == "jets":  # sanity: the same flow in both solvers (p from the density)
         rho_end = s.particles_numpy()["density"] if base else s.particles.rho.to_numpy()
         r["max_pressure_nondim"] = float(np.max(cfg.c0 ** 2 * (rho_end - cfg.rho0)) / (cfg.rho0 * cfg.c0))
@@ -214,15 +251,20 @@ def run_worker(c, timeout):
 
 
 def configs(a):
-    jets = a.sizes or (QUICK_JET_SIZES if a.quick else JET_SIZES)
-    pois = a.poiseuille_sizes if a.poiseuille_sizes is not None else POISEUILLE_SIZES
-    out = []
-    for integrator in a.integrator or [None]:  # integrators side by side, repeats interleaved
-        out += _configs(a, jets, pois, integrator)
+    jets = a.sizes or (QUICK_JET_SIZES if a.quick else SMALL_JET_SIZES if a.small else JET_SIZES)
+    pois = a.poiseuille_sizes if a.poiseuille_sizes is not None else (
+        SMALL_POISEUILLE_SIZES if a.small else POISEUILLE_SIZES)
+    out, seen = [], set()
+    for integrator in a.integrator or [None]:  # integrators and skins side by side, repeats interleaved
+        for skin in a.skin or [None]:
+            for c in _configs(a, jets, pois, integrator, skin):
+                if key(c) not in seen:  # the baseline has no integrator or skin to vary: once
+                    seen.add(key(c))
+                    out.append(c)
     return out
 
 
-def _configs(a, jets, pois, integrator):
+def _configs(a, jets, pois, integrator, skin):
     common = {"beta": a.beta, "integrator": integrator, "arch": a.arch, "threads": a.threads, "warmup": a.warmup,
               "phase_steps": a.phase_steps, "max_steps": a.max_steps, "poiseuille_steps": a.steps}
     out = []
@@ -232,20 +274,55 @@ def _configs(a, jets, pois, integrator):
                 for solver in ("package", "baseline") if a.baseline else ("package",):
                     for shift in a.shifting if solver == "package" else ("none",):
                         out.append(dict(common, scene="jets", solver=solver, dp=dp, precision=prec, shifting=shift,
-                                        muscl=m == "on", t_start=a.t_start, t_end=a.t_end))
+                                        muscl=m == "on", t_start=a.t_start, t_end=a.t_end,
+                                        skin=skin if solver == "package" else None))
             for dp in pois if "poiseuille" in a.scenes else ():
                 for shift in a.shifting:
                     out.append(dict(common, scene="poiseuille", solver="package", dp=dp, precision=prec,
-                                    shifting=shift, muscl=m == "on", t_end=1.0))
+                                    shifting=shift, muscl=m == "on", t_end=1.0, skin=skin))
     return out
 
 
 def key(r):
     k = "/".join(str(r[k]) if k != "muscl" else ("muscl" if r[k] else "fo") for k in KEY)
-    # the default integrator keeps the keys of earlier JSON files (--compare)
+    # the default integrator, shifting and skin keep the keys of earlier JSON files (--compare)
     if r.get("integrator") not in (None, "midpoint") and r.get("solver") != "baseline":
         k = f"{k}/{r['integrator']}"
-    return k if r.get("shifting", "none") == "none" else f"{k}/shift-{r['shifting']}"
+    if r.get("shifting", "none") not in (None, "none"):
+        k = f"{k}/shift-{r['shifting']}"
+    return k if r.get("skin") is None else f"{k}/skin-{r['skin']:g}"
+
+
+def group_key(r):
+    """key(r) without the dp: the configurations a fixed-cost line is fitted over."""
+    parts = key(r).split("/")
+    return "/".join(parts[:2] + parts[3:])
+
+
+def fit_line(points):
+    """Least squares s = a + b n through the points (n, s): (a, b), or None for fewer than two n."""
+    if len({n for n, _ in points}) < 2:
+        return None
+    n_mean = sum(n for n, _ in points) / len(points)
+    s_mean = sum(s for _, s in points) / len(points)
+    b = sum((n - n_mean) * (s - s_mean) for n, s in points) / sum((n - n_mean) ** 2 for n, _ in points)
+    return s_mean - b * n_mean, b
+
+
+def fixed_costs(results):
+    """Per group_key: the sizes timed and the line seconds-per-step = a + b particles (docstring)."""
+    groups = {}
+    for res in results.values():
+        if "ms_per_step" in res:
+            groups.setdefault(group_key(res), []).append(res)
+    out = {}
+    for g, rs in groups.items():
+        rs = sorted(rs, key=lambda r: r["particles"])
+        line = fit_line([(r["particles"], r["ms_per_step"] * 1e-3) for r in rs])
+        out[g] = {"dp": [r["dp"] for r in rs], "particles": [r["particles"] for r in rs],
+                  "fixed_ms": None if line is None else line[0] * 1e3,
+                  "ns_per_particle": None if line is None else line[1] * 1e9}
+    return out
 
 
 def summarize(runs):
@@ -258,16 +335,20 @@ def summarize(runs):
         res = {f: rs[0][f] for f in KEY}
         res["integrator"] = rs[0].get("integrator")
         res["shifting"] = rs[0].get("shifting") or "none"
+        res["skin"] = rs[0].get("skin")
         res["repeats"], res["errors"] = len(ok), [r["error"] for r in rs if "error" in r]
         if ok:
             pss = [r["particle_steps_per_s"] for r in ok]
             res.update(particle_steps_per_s=statistics.median(pss), pss_min=min(pss), pss_max=max(pss))
-            for f in ("particles", "steps", "mean_neighbours", "pair_passes", "integrator"):
-                res[f] = ok[0][f]
+            res["ms_per_step"] = statistics.median(1e3 * r["seconds"] / r["steps"] for r in ok)
+            for f in ("particles", "steps", "mean_neighbours", "pair_passes", "integrator", "c0", "list_builds"):
+                res[f] = ok[0].get(f)
             for f in ("pairs_per_s", "compile_seconds", "rss_bytes", "field_bytes_per_particle",
                       "output_seconds_per_snapshot", "max_pressure_nondim"):
                 if f in ok[0]:
                     res[f] = statistics.median(r[f] for r in ok)
+            timed = [r["list_builds_timed"] / r["steps"] for r in ok if r.get("list_builds_timed") is not None]
+            res["list_builds_per_step"] = statistics.median(timed) if timed else None
             if "phase_seconds_per_step" in ok[0]:
                 res["phase_seconds_per_step"] = {p: statistics.median(r["phase_seconds_per_step"].get(p, 0.0)
                                                                       for r in ok) for p in ok[0]["phase_seconds_per_step"]}
@@ -279,27 +360,32 @@ def summarize(runs):
         b = results.get(k.replace("/package/", "/baseline/")) if res["solver"] == "package" else None
         if b and "particle_steps_per_s" in b and "particle_steps_per_s" in res:
             res["speedup_vs_baseline"] = res["particle_steps_per_s"] / b["particle_steps_per_s"]
-        off = results.get(k.split("/shift-")[0]) if res["shifting"] != "none" else None
+        off = results.get(key(dict(res, shifting="none"))) if res["shifting"] != "none" else None
         if off and "particle_steps_per_s" in off and "particle_steps_per_s" in res:  # step cost, shifting on / off
             res["shifting_cost_ratio"] = off["particle_steps_per_s"] / res["particle_steps_per_s"]
     return results
+
+
+def recompile_c0(scene, index, stamp):
+    """--recompile's c0: another value for each configuration and each second of the day (docstring)."""
+    return round(SCENE_C0[scene] * (1.05 + 0.001 * index) + stamp * 1e-7, 9)
 
 
 def fmt(x):
     return "-" if x is None else f"{x:.3g}" if abs(x) < 1e3 else f"{x:.3e}".replace("e+0", "e").replace("e+", "e")
 
 
-def print_table(m, results):
+def print_table(m, results, fixed=None):
     print(f"machine: {m['platform']}, {m['cpu']}, {m['cores']} cores, load average at start "
           f"{m['load_average'][0]:.2f}")
-    head = (f"{'scene':10} {'solver':10} {'dp':>7} {'particles':>9} {'prec':4} {'MUSCL':5} {'steps':>5} "
-            f"{'particle-steps/s median [min-max]':34} {'pairs/s':>8} {'MUSCLx':>6} {'speedup':>7} "
+    head = (f"{'scene':10} {'solver':12} {'dp':>7} {'particles':>9} {'prec':4} {'MUSCL':5} {'steps':>5} "
+            f"{'particle-steps/s median [min-max]':34} {'ms/step':>7} {'pairs/s':>8} {'MUSCLx':>6} {'speedup':>7} "
             f"{'compile':>7} {'B/part':>6} {'RSS MB':>6} {'passes':>6}  phases %")
     print(head)
     print("-" * len(head))
-    for res in results.values():
+    for k, res in results.items():
         if "particle_steps_per_s" not in res:
-            print(f"{res['scene']:10} {res['solver']:10} {res['dp']:>7g}  FAILED: {res['errors'][:1]}")
+            print(f"{k}  FAILED: {res['errors'][0] if res['errors'] else '?'}")
             continue
         rng = f"{fmt(res['particle_steps_per_s'])} [{fmt(res['pss_min'])}-{fmt(res['pss_max'])}] n={res['repeats']}"
         ph = ""
@@ -312,8 +398,11 @@ def print_table(m, results):
             res.get("integrator"), res["solver"])
         if res.get("shifting", "none") != "none":
             solver = f"{solver}+shift"
-        print(f"{res['scene']:10} {solver:10} {res['dp']:>7g} {res['particles']:>9} {res['precision']:4} "
-              f"{'on' if res['muscl'] else 'off':5} {res['steps']:>5} {rng:34} {fmt(res['pairs_per_s']):>8} "
+        if res.get("skin") is not None:
+            solver = f"{solver}+s{res['skin']:g}"
+        print(f"{res['scene']:10} {solver:12} {res['dp']:>7g} {res['particles']:>9} {res['precision']:4} "
+              f"{'on' if res['muscl'] else 'off':5} {res['steps']:>5} {rng:34} {res['ms_per_step']:>7.3g} "
+              f"{fmt(res['pairs_per_s']):>8} "
               f"{fmt(res.get('muscl_cost_ratio')):>6} {fmt(res.get('speedup_vs_baseline')):>7} "
               f"{res['compile_seconds']:>7.2f} {res['field_bytes_per_particle']:>6.0f} "
               f"{res['rss_bytes'] / 2 ** 20:>6.0f} {res['pair_passes']:>6.3g}  {ph}")
@@ -323,12 +412,36 @@ def print_table(m, results):
               f"({'meets' if s >= 2.5 else 'MISSES'} the 2.5x target)")
     for k, res in results.items():
         if res.get("shifting_cost_ratio"):
-            print(f"step cost with shifting {res['shifting']} / without, {k.split('/shift-')[0]}: "
+            print(f"step cost with shifting {res['shifting']} / without, {key(dict(res, shifting='none'))}: "
                   f"{res['shifting_cost_ratio']:.3f}")
     for solver in ("package", "baseline"):
         ratio = results.get(f"jets/{solver}/0.005/f64/muscl", {}).get("muscl_cost_ratio")
         if ratio:
             print(f"MUSCL / first-order cost, jets dp=0.005 f64, {solver}: {ratio:.2f}")
+    if fixed:
+        print("\nfixed cost of a step: least squares  seconds/step = a + b * particles  over each group's sizes")
+        w = max(len("group (dp varies)"), *map(len, fixed))
+        head = f"{'group (dp varies)':{w}} {'a: fixed ms':>11} {'b: ns/particle':>14}  particles fitted"
+        print(head)
+        print("-" * len(head))
+        for g, f in fixed.items():
+            a, b = f["fixed_ms"], f["ns_per_particle"]
+            print(f"{g:{w}} {'-' if a is None else f'{a:.3g}':>11} {'-' if b is None else f'{b:.3g}':>14}  "
+                  f"{' '.join(map(str, f['particles']))}")
+    extra = [(k, r) for k, r in results.items() if "recompile_seconds" in r or "recompile_error" in r
+             or r.get("list_builds") is not None]
+    if extra:
+        print("\ncompile (first initialize() + first step, median of the repeats) and --recompile (one process, another c0)")
+        w = max(len("configuration"), *(len(k) for k, _ in extra))
+        head = f"{'configuration':{w}} {'compile s':>9} {'recompile s':>11} {'c0 -> recompile c0':>20} {'list builds/step':>16}"
+        print(head)
+        print("-" * len(head))
+        for k, r in extra:
+            rec = r.get("recompile_seconds")
+            c0s = f"{fmt(r.get('c0'))} -> {r['recompile_c0']:.9g}" if "recompile_c0" in r else "-"
+            print(f"{k:{w}} {fmt(r.get('compile_seconds')):>9} {'-' if rec is None else f'{rec:.2f}':>11} {c0s:>20} "
+                  f"{fmt(r.get('list_builds_per_step')):>16}"
+                  + (f"  recompile FAILED: {r['recompile_error']}" if "recompile_error" in r else ""))
 
 
 def compare(results, path):
@@ -346,9 +459,13 @@ def main(argv=None):
     from script_help import HelpFormatter
     ap = argparse.ArgumentParser(description=__doc__.strip(), formatter_class=HelpFormatter)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
-    ap.add_argument("--quick", action="store_true", help="jets ~10k and ~53k, f64, MUSCL off/on, 3 repeats")
+    preset = ap.add_mutually_exclusive_group()
+    preset.add_argument("--quick", action="store_true", help="jets ~10k and ~53k, f64, MUSCL off/on, 3 repeats")
+    preset.add_argument("--small", action="store_true",
+                        help="jets ~3k and ~10k, Poiseuille 330 and 1160 particles (dp 0.04 0.02), f64, "
+                             "MUSCL off/on, 3 repeats")
     ap.add_argument("--repeat", type=int, help="processes per configuration (default: 3)")
-    ap.add_argument("--precision", nargs="+", choices=("f32", "f64"), help="precisions to time (default: f32 f64; --quick: f64)")
+    ap.add_argument("--precision", nargs="+", choices=("f32", "f64"), help="precisions to time (default: f32 f64; --quick, --small: f64)")
     ap.add_argument("--muscl", nargs="+", choices=("off", "on"), default=["off", "on"],
                     help="first order, MUSCL or both")
     ap.add_argument("--sizes", nargs="+", type=float, help=f"jet dp values (default: {' '.join(map(str, JET_SIZES))})")
@@ -362,6 +479,11 @@ def main(argv=None):
                     help="integrators to time side by side (default: midpoint)")
     ap.add_argument("--shifting", nargs="+", default=["none"],
                     help="shifting forms to time side by side, e.g. none delta-plus (default: none)")
+    ap.add_argument("--skin", nargs="+", type=float,
+                    help="SolverConfig.neighbour_skin values [dp] to time side by side (default: not set, "
+                         "the config's own)")
+    ap.add_argument("--recompile", action="store_true",
+                    help="after the repeats, one more process per configuration with another c0: its compile time")
     ap.add_argument("--baseline", action="store_true", help="also run tools/baseline_solver.py on the jets")
     ap.add_argument("--t-start", type=float, default=0.0,
                     help="jets: advance untimed to this time first (the first ~0.01 s after the start are noisy)")
@@ -377,6 +499,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.t_start and a.t_end <= a.t_start:
         ap.error(f"--t-end ({a.t_end}) must be after --t-start ({a.t_start})")
+    if a.skin and not all(x >= 0 for x in a.skin):  # also refuses nan
+        ap.error(f"--skin must be non-negative, got {' '.join(map(str, a.skin))}")
     if a.worker:
         c = json.loads(a.worker)
         try:
@@ -386,25 +510,48 @@ def main(argv=None):
         print(MARK + json.dumps(dict(c, **r)), flush=True)
         return 0
     a.repeat = a.repeat or 3
-    a.precision = a.precision or (["f64"] if a.quick else ["f32", "f64"])
+    a.precision = a.precision or (["f64"] if a.quick or a.small else ["f32", "f64"])
     m = machine()
     todo = configs(a)
-    runs, t0 = [], time.perf_counter()
+    runs, failed, t0 = [], set(), time.perf_counter()
     for rep in range(a.repeat):  # repeats outermost: a slow spell of the machine hits all alike
         for i, c in enumerate(todo):
+            if key(c) in failed:  # failed once: its error is known, its time not worth spending again
+                continue
             print(f"[{time.perf_counter() - t0:7.1f} s] repeat {rep + 1}/{a.repeat} {i + 1}/{len(todo)}: "
                   f"{key(c)}", file=sys.stderr, flush=True)
             r = run_worker(c, a.timeout)
             runs.append(dict(c, **r))
             if "error" in r:
+                failed.add(key(c))
                 print(f"    error: {r['error']}", file=sys.stderr)
     results = summarize(runs)
-    print_table(m, results)
+    recompiles = []
+    if a.recompile:
+        stamp = int(time.time()) % 86400
+        for i, c in enumerate(todo):
+            if key(c) in failed:
+                continue
+            rc = dict(c, c0=recompile_c0(c["scene"], i, stamp), compile_only=True)
+            print(f"[{time.perf_counter() - t0:7.1f} s] recompile {i + 1}/{len(todo)}: {key(c)} with c0 = "
+                  f"{rc['c0']:.9g}", file=sys.stderr, flush=True)
+            r = run_worker(rc, a.timeout)
+            recompiles.append(dict(rc, **r))
+            res = results[key(c)]
+            res["recompile_c0"] = rc["c0"]
+            if "error" in r:
+                res["recompile_error"] = r["error"]
+                print(f"    error: {r['error']}", file=sys.stderr)
+            else:
+                res["recompile_seconds"] = r["compile_seconds"]
+    fixed = fixed_costs(results)
+    print_table(m, results, fixed)
     if a.json:
         os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
         with open(a.json, "w") as f:
             json.dump({"machine": m, "argv": sys.argv[1:], "wall_seconds": time.perf_counter() - t0,
-                       "results": results, "runs": runs}, f, indent=1)
+                       "results": results, "fixed_cost": fixed, "runs": runs, "recompile_runs": recompiles},
+                      f, indent=1)
         print(f"written {a.json}")
     if a.compare:
         compare(results, a.compare)
