@@ -468,8 +468,10 @@ def main(argv=None):
     ap.add_argument("--precision", nargs="+", choices=("f32", "f64"), help="precisions to time (default: f32 f64; --quick, --small: f64)")
     ap.add_argument("--muscl", nargs="+", choices=("off", "on"), default=["off", "on"],
                     help="first order, MUSCL or both")
-    ap.add_argument("--sizes", nargs="+", type=float, help=f"jet dp values (default: {' '.join(map(str, JET_SIZES))})")
-    ap.add_argument("--poiseuille-sizes", nargs="*", type=float, help=f"Poiseuille dp values (default: {' '.join(map(str, POISEUILLE_SIZES))})")
+    ap.add_argument("--sizes", nargs="+", type=float, help=f"jet dp values (default: {' '.join(map(str, JET_SIZES))}; --quick: "
+                    f"{' '.join(map(str, QUICK_JET_SIZES))}; --small: {' '.join(map(str, SMALL_JET_SIZES))})")
+    ap.add_argument("--poiseuille-sizes", nargs="*", type=float, help=f"Poiseuille dp values (default: {' '.join(map(str, POISEUILLE_SIZES))}; "
+                    f"--small: {' '.join(map(str, SMALL_POISEUILLE_SIZES))})")
     ap.add_argument("--scenes", nargs="+", choices=("jets", "poiseuille"), default=["jets", "poiseuille"],
                     help="scenes to time")
     ap.add_argument("--arch", default="cpu", choices=("cpu", "cuda", "vulkan", "gpu"), help="Taichi backend")
