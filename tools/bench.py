@@ -188,6 +188,9 @@ def worker(c):
     if not base:
         s.timed = True  # one untimed step first: the timed path launches kernels of its own to compile
         advance(s.time + s.time_step())
+        if hasattr(s, "list_builds"):  # and zero-length steps with and without a rebuild (state unchanged)
+            s._advance_one(0.0, rebuild=True)
+            s._advance_one(0.0, rebuild=False)
         s.timed = False
         for k in s.phase_seconds:
             s.phase_seconds[k] = 0.0
