@@ -77,8 +77,7 @@ class Integrator:
         raise NotImplementedError
 
 
-@ti.data_oriented
-class Midpoint(Integrator):
+class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook, not one a class
     name = "midpoint"
 
     @ti.kernel
@@ -121,8 +120,7 @@ class Midpoint(Integrator):
         self.s._phase("rates", lambda: self._rates_and_update(dt))
 
 
-@ti.data_oriented
-class Verlet(Midpoint):
+class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not one a class
     name = "verlet"
     rate_evaluations = 1  # as two half loops: momentum, then continuity
 
@@ -162,8 +160,7 @@ class Verlet(Midpoint):
         s._phase("continuity", lambda: self._continuity_and_finish(dt))
 
 
-@ti.data_oriented
-class Symplectic(Integrator):
+class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hook, not one a class
     name = "symplectic"
     rate_evaluations = 2
 

@@ -22,8 +22,7 @@ from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NO
                                STATUS_TEXT, ParticleKernels)
 from .particles import FLUID, WALL, Particles
 
-@ti.data_oriented
-class Solver(ParticleKernels):
+class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
     def __init__(self, cfg: SolverConfig, x, v, rho, kind):
         self.cfg = cfg.validate()
         self.collect_beta = bool(cfg.collect_beta_stats)  # compile-time switch of the force loops
