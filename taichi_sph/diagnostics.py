@@ -110,18 +110,18 @@ class NeighbourhoodProbe:
         rho = S.dens[j]  # walls: the extrapolated density
         if P.kind[j] == FLUID:
             rho = P.rho[j]
-        return S.mass / rho
+        return S.prm.mass[None] / rho
 
     @ti.func
     def _probe_task(self, i, j, r_ij, r, acc: ti.template()):
         S = self.solver
         vol = self._volume(j)
-        w = vol * wendland_c2(r, S.h)
+        w = vol * wendland_c2(r, S.prm.h[None])
         acc.r_min = ti.min(acc.r_min, r)
         acc.w += w
         acc.wp += w * self._pressure(j)
         acc.centroid -= w * r_ij  # sum V_j W_ij (r_j - r_i)
-        acc.div -= vol * kernel_gradient_factor(r, S.h) * r * r  # div r = -sum V_j r_ij . grad_i W_ij
+        acc.div -= vol * kernel_gradient_factor(r, S.prm.h[None]) * r * r  # div r = -sum V_j r_ij . grad_i W_ij
 
     @ti.kernel
     def _measure(self):

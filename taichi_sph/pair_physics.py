@@ -39,20 +39,22 @@ class PairPhysics:
         # U = v.e_ij formed as -(v.r_ij)/r: measurably faster here than the dot with e_ij
         inv_r = 1.0 / r
         u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
-        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
+        R = self.prm
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None])
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
-        a = (-2.0 * self.mass * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
+        a = (-2.0 * R.mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
-            a += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w) * inv_rho_j
-                  / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
+            a += (R.mass[None] * 2.0 * R.mu[None] * r_ij.dot(grad_w) * inv_rho_j
+                  / (r * r + 0.01 * R.h[None] * R.h[None])) * (self.vel[i] - self.vel[j])
         return a, beta
 
     @ti.func
     def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
         """(drho_i/dt) / rho_i of the pair: eq. (3), V* from eq. (1) without forming U*."""
-        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, self.c0, e_ij)
-        return 2.0 * self.mass * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
+        R = self.prm
+        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, R.c0[None], e_ij)
+        return 2.0 * R.mass[None] * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
 
     @ti.func
     def _zero_rate_acc(self):
@@ -79,7 +81,7 @@ class PairPhysics:
     @ti.func
     def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
         acc.a += a
         self._record_beta(acc, beta)
@@ -87,7 +89,7 @@ class PairPhysics:
     @ti.func
     def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
         acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
@@ -95,7 +97,7 @@ class PairPhysics:
         """Momentum and continuity of one pair from the same interface state."""
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
         rho_i, rho_j = self.dens[i], self.dens[j]
-        grad_w = kernel_gradient_factor(r, self.h) * r_ij
+        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j)
         acc.a += a
         acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
@@ -106,22 +108,22 @@ class PairPhysics:
         """Difference-form gradients sum_j V_j (phi_j - phi_i) grad W and the moment matrix
         sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
         P = self.particles
-        grad_w = kernel_gradient_factor(r, self.h) * r_ij
-        vol_j = self.mass * (1.0 / self.dens[j])
+        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        vol_j = self.prm.mass[None] * (1.0 / self.dens[j])
         acc.moment += vol_j * (-r_ij).outer_product(grad_w)
         acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
         acc.grad_v += vol_j * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func
     def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
-        grad_w = kernel_gradient_factor(r, self.h) * r_ij
-        acc += self.mass / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
+        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        acc += self.prm.mass[None] / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func
     def _wall_task(self, i, j, r_ij, r, acc: ti.template()):
         P = self.particles
         if P.kind[j] == FLUID:
-            w = wendland_c2(r, self.h)
+            w = wendland_c2(r, self.prm.h[None])
             acc.w += w
             acc.pw += P.p[j] * w
             acc.rho_r_w += self.dens[j] * r_ij * w  # r_wf = r_w - r_f

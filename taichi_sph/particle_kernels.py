@@ -57,7 +57,7 @@ class ParticleKernels(PairPhysics):
         P.permute_loops(self.grid.order)
         for i in range(self.n):
             if P.kind[i] == FLUID:
-                P.p[i] = self.c0 * self.c0 * (self.dens[i] - self.rho0)  # linear EOS
+                P.p[i] = self.prm.c0[None] * self.prm.c0[None] * (self.dens[i] - self.prm.rho0[None])  # linear EOS
         if ti.static(with_list):
             self.pairs.build_loops()
 
@@ -65,7 +65,7 @@ class ParticleKernels(PairPhysics):
     def _output_pressure(self, i):
         """p of the density written out (rho^{n+1}); the next stage recomputes the p it uses."""
         P = self.particles
-        P.p[i] = self.c0 * self.c0 * (P.rho[i] - self.rho0)
+        P.p[i] = self.prm.c0[None] * self.prm.c0[None] * (P.rho[i] - self.prm.rho0[None])
 
     # ------------------------------------------------------------ walls and gradients
     @ti.kernel
@@ -75,10 +75,10 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == WALL:
                 acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
                 self.pairs.for_each_neighbour(i, self._wall_task, acc)
-                p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.g, ti.Vector.zero(float, 2))
+                p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.prm.g[None], ti.Vector.zero(float, 2))
                 P.p[i] = p_w
-                self.dens[i] = boundary.wall_density(p_w, self.rho0, self.c0)
-                self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.v_wall)
+                self.dens[i] = boundary.wall_density(p_w, self.prm.rho0[None], self.prm.c0[None])
+                self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.prm.v_wall[None])
 
     @ti.kernel
     def _gradients(self):
@@ -90,7 +90,7 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == WALL:
                 # the hydrostatic gradient rho (g - a_w) that the wall extrapolation assumes, so
                 # that a fluid-wall pair is reconstructed consistently on both sides
-                P.grad_p[i] = self.dens[i] * self.g
+                P.grad_p[i] = self.dens[i] * self.prm.g[None]
             if P.kind[i] == FLUID:
                 acc = self.GradAcc(moment=ti.Matrix.zero(float, 2, 2), grad_p=ti.Vector.zero(float, 2),
                                    grad_v=ti.Matrix.zero(float, 2, 2))
@@ -127,7 +127,7 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == FLUID:
                 acc = self._zero_rate_acc()
                 self.pairs.for_each_neighbour(i, self._fused_task, acc)
-                P.acc[i] = acc.a / self.dens[i] + self.g
+                P.acc[i] = acc.a / self.dens[i] + self.prm.g[None]
                 P.drho[i] = acc.d * self.dens[i]
                 self._store_beta_stats(i, acc)
             elif ti.static(self.collect_beta):
@@ -141,7 +141,7 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == FLUID:
                 acc = self._zero_momentum_acc()
                 self.pairs.for_each_neighbour(i, self._momentum_task, acc)
-                P.acc[i] = acc.a / self.dens[i] + self.g
+                P.acc[i] = acc.a / self.dens[i] + self.prm.g[None]
                 self._store_beta_stats(i, acc)
             else:
                 P.acc[i] = ti.Vector.zero(float, 2)
@@ -175,7 +175,7 @@ class ParticleKernels(PairPhysics):
                 code = OK
                 if not (s == s and ti.abs(s) < 1e30):  # NaN fails s == s
                     code = NON_FINITE
-                elif ti.abs(rho / self.rho0 - 1.0) > self.density_band:
+                elif ti.abs(rho / self.prm.rho0[None] - 1.0) > self.prm.density_band[None]:
                     code = DENSITY_OUT_OF_BAND
                 elif not self.grid.inside(x):
                     code = LEFT_DOMAIN

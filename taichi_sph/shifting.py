@@ -101,13 +101,14 @@ class Shifting:
         P = S.particles
         F = self.surface
         F.detect_loops()
-        mach = ti.sqrt(S.max_speed2[None]) / S.c0  # the guard's max |v| over the fluid, at t^n
+        R = S.prm
+        mach = ti.sqrt(S.max_speed2[None]) / R.c0[None]  # the guard's max |v| over the fluid, at t^n
         for i in range(S.n):
             if P.kind[i] == FLUID:
-                d = shift_of(F.grad_c[i], mach, S.cfg.cfl, S.h)
+                d = shift_of(F.grad_c[i], mach, R.cfl[None], R.h[None])
                 if F.surface[i] != INTERIOR:
                     d = without_outward_part(d, F.normal[i])
-                d = capped(d + shift_of(F.grad_c_close[i], mach, S.cfg.cfl, S.h), S.cfg.dp)
+                d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], R.h[None]), R.dp[None])
                 P.x[i] = S._drifted(P.x[i], d, 1.0)
                 P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
                 S._output_pressure(i)

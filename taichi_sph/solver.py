@@ -20,6 +20,7 @@ from .neighbours import CellGrid, fitting_reach
 from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
                                STATUS_TEXT, ParticleKernels)
 from .particles import FLUID, WALL, Particles
+from .run_parameters import RunParameters
 
 @ti.data_oriented
 class Solver(ParticleKernels):
@@ -49,20 +50,13 @@ class Solver(ParticleKernels):
                              periodic_x=cfg.periodic_x, reach=reach)
         # every pair loop of a step runs over this list, built right after the binning
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support, cfg.dp))
-        # compile-time constants of the kernels
-        self.h = cfg.h
-        self.c0 = float(cfg.c0)
-        self.rho0 = float(cfg.rho0)
-        self.mass = cfg.mass
-        self.eta = float(cfg.eta)
+        # the numbers: run-time values of the kernels (c0, rho0, eta, h, mass, mu, g, v_wall, ...)
+        self.prm = RunParameters(cfg)
+        # the scheme: compile-time switches of the kernels
         self.beta_kind = cfg.beta
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
-        self.density_band = float(cfg.density_band)
         self.viscous = cfg.nu > 0
-        self.mu = cfg.rho0 * cfg.nu
-        self.g = ti.Vector([float(cfg.body_force[0]), float(cfg.body_force[1])])
-        self.v_wall = ti.Vector([float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1])])
         self.status = ti.field(ti.i32, ())
         self.status_index = ti.field(ti.i32, ())
         self.max_speed2 = ti.field(float, ())
@@ -135,11 +129,11 @@ class Solver(ParticleKernels):
         cfg = self.cfg
         v_max = math.sqrt(max(self.max_speed2[None], 0.0))
         a_max = math.sqrt(max(self.max_acc2[None], 0.0))
-        dt = cfg.cfl * self.h / (self.c0 + v_max)
+        dt = cfg.cfl * cfg.h / (cfg.c0 + v_max)
         if self.viscous:
-            dt = min(dt, 0.125 * self.h * self.h / cfg.nu)
+            dt = min(dt, 0.125 * cfg.h * cfg.h / cfg.nu)
         if a_max > 0:
-            dt = min(dt, 0.25 * math.sqrt(self.h / a_max))
+            dt = min(dt, 0.25 * math.sqrt(cfg.h / a_max))
         return dt
 
     def step(self, dt):
