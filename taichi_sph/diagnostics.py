@@ -116,12 +116,12 @@ class NeighbourhoodProbe:
     def _probe_task(self, i, j, r_ij, r, acc: ti.template()):
         S = self.solver
         vol = self._volume(j)
-        w = vol * wendland_c2(r, S.prm.h[None])
+        w = vol * wendland_c2(r, S.h)
         acc.r_min = ti.min(acc.r_min, r)
         acc.w += w
         acc.wp += w * self._pressure(j)
         acc.centroid -= w * r_ij  # sum V_j W_ij (r_j - r_i)
-        acc.div -= vol * kernel_gradient_factor(r, S.prm.h[None]) * r * r  # div r = -sum V_j r_ij . grad_i W_ij
+        acc.div -= vol * kernel_gradient_factor(r, S.h) * r * r  # div r = -sum V_j r_ij . grad_i W_ij
 
     @ti.kernel
     def _measure(self):

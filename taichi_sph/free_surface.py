@@ -106,15 +106,14 @@ class FreeSurface:
     @ti.func
     def _concentration_task(self, i, j, r_ij, r, acc: ti.template()):
         S = self.s
-        R = S.prm
         rho_j = self._density(j)
-        vol_j = R.mass[None] / rho_j
-        f = kernel_gradient_factor(r, R.h[None])
+        vol_j = S.prm.mass[None] / rho_j
+        f = kernel_gradient_factor(r, S.h)
         acc.grad_rho += (vol_j * (rho_j - S.particles.rho[i]) * f) * r_ij
-        w = wendland_c2(r, R.h[None])
+        w = wendland_c2(r, S.h)
         acc.div += position_divergence_term(vol_j, f, r)
-        g = concentration_gradient_term(vol_j, w, wendland_c2(R.dp[None], R.h[None]), f * r_ij)
-        if r < CLOSE_PAIR * R.dp[None]:
+        g = concentration_gradient_term(vol_j, w, wendland_c2(S.cfg.dp, S.h), f * r_ij)
+        if r < CLOSE_PAIR * S.cfg.dp:
             acc.grad_close += g
         else:
             acc.grad += g
@@ -125,7 +124,7 @@ class FreeSurface:
         if S.particles.kind[j] == FLUID:
             if self.div_r[j] < SURFACE_DIVERGENCE:
                 acc.count += 1
-            acc.grad += (S.prm.mass[None] / S.particles.rho[j] * wendland_c2(r, S.prm.h[None])) * self.grad_c[j]
+            acc.grad += (S.prm.mass[None] / S.particles.rho[j] * wendland_c2(r, S.h)) * self.grad_c[j]
 
     @ti.func
     def detect_loops(self):
@@ -148,7 +147,7 @@ class FreeSurface:
             c = INTERIOR
             n_i = ti.Vector.zero(float, 2)
             if P.kind[i] == FLUID:
-                band = self.BandAcc(count=0, grad=(S.prm.mass[None] / P.rho[i] * wendland_c2(0.0, S.prm.h[None]))
+                band = self.BandAcc(count=0, grad=(S.prm.mass[None] / P.rho[i] * wendland_c2(0.0, S.h))
                                     * self.grad_c[i])
                 S.pairs.for_each_neighbour(i, self._band_task, band)
                 c = surface_class(self.div_r[i], band.count)

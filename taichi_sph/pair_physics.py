@@ -46,7 +46,7 @@ class PairPhysics:
         a = (-2.0 * R.mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
             a += (R.mass[None] * 2.0 * R.mu[None] * r_ij.dot(grad_w) * inv_rho_j
-                  / (r * r + 0.01 * R.h[None] * R.h[None])) * (self.vel[i] - self.vel[j])
+                  / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
         return a, beta
 
     @ti.func
@@ -81,7 +81,7 @@ class PairPhysics:
     @ti.func
     def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
         acc.a += a
         self._record_beta(acc, beta)
@@ -89,7 +89,7 @@ class PairPhysics:
     @ti.func
     def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
-        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
@@ -97,7 +97,7 @@ class PairPhysics:
         """Momentum and continuity of one pair from the same interface state."""
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
         rho_i, rho_j = self.dens[i], self.dens[j]
-        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j)
         acc.a += a
         acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
@@ -108,7 +108,7 @@ class PairPhysics:
         """Difference-form gradients sum_j V_j (phi_j - phi_i) grad W and the moment matrix
         sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
         P = self.particles
-        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         vol_j = self.prm.mass[None] * (1.0 / self.dens[j])
         acc.moment += vol_j * (-r_ij).outer_product(grad_w)
         acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
@@ -116,14 +116,14 @@ class PairPhysics:
 
     @ti.func
     def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
-        grad_w = kernel_gradient_factor(r, self.prm.h[None]) * r_ij
+        grad_w = kernel_gradient_factor(r, self.h) * r_ij
         acc += self.prm.mass[None] / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func
     def _wall_task(self, i, j, r_ij, r, acc: ti.template()):
         P = self.particles
         if P.kind[j] == FLUID:
-            w = wendland_c2(r, self.prm.h[None])
+            w = wendland_c2(r, self.h)
             acc.w += w
             acc.pw += P.p[j] * w
             acc.rho_r_w += self.dens[j] * r_ij * w  # r_wf = r_w - r_f

@@ -105,10 +105,10 @@ class Shifting:
         mach = ti.sqrt(S.max_speed2[None]) / R.c0[None]  # the guard's max |v| over the fluid, at t^n
         for i in range(S.n):
             if P.kind[i] == FLUID:
-                d = shift_of(F.grad_c[i], mach, R.cfl[None], R.h[None])
+                d = shift_of(F.grad_c[i], mach, R.cfl[None], S.h)
                 if F.surface[i] != INTERIOR:
                     d = without_outward_part(d, F.normal[i])
-                d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], R.h[None]), R.dp[None])
+                d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], S.h), S.cfg.dp)
                 P.x[i] = S._drifted(P.x[i], d, 1.0)
                 P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
                 S._output_pressure(i)

@@ -50,9 +50,11 @@ class Solver(ParticleKernels):
                              periodic_x=cfg.periodic_x, reach=reach)
         # every pair loop of a step runs over this list, built right after the binning
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support, cfg.dp))
-        # the numbers: run-time values of the kernels (c0, rho0, eta, h, mass, mu, g, v_wall, ...)
+        # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
         self.prm = RunParameters(cfg)
-        # the scheme: compile-time switches of the kernels
+        # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
+        # neighbour grid and the particle count, compiled in anyway (run_parameters.py)
+        self.h = cfg.h
         self.beta_kind = cfg.beta
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)

@@ -95,8 +95,8 @@ MUTATIONS = (
     # viscosity
     M("viscosity: Morris term 10 % strong", "a += (R.mass[None] * 2.0 * R.mu[None]",
       "a += (R.mass[None] * 2.2 * R.mu[None]"),
-    M("viscosity: sign", "/ (r * r + 0.01 * R.h[None] * R.h[None])) * (self.vel[i] - self.vel[j])",
-      "/ (r * r + 0.01 * R.h[None] * R.h[None])) * (self.vel[j] - self.vel[i])"),
+    M("viscosity: sign", "/ (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])",
+      "/ (r * r + 0.01 * self.h * self.h)) * (self.vel[j] - self.vel[i])"),
     # continuity and momentum
     M("continuity: rho0 for rho_i (midpoint)", "P.drho[i] = acc.d * self.dens[i]",
       "P.drho[i] = acc.d * self.prm.rho0[None]"),
