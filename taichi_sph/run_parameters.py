@@ -17,9 +17,10 @@ product, no division), with rho0.
 
 Filled once from SolverConfig by one kernel launch whose arguments are the values (a
 `field[None] = value` from Python launches, and compiles, a writer kernel per field). Each
-value is rounded from the host's f64 to the run's precision, as a folded constant was, so that
-without fast_math the results are bitwise those of the folded constants; with it, round-off
-in the last bits moves where the compiler reassociates differently (docs/scheme.md).
+value is rounded from the host's f64 to the run's precision, as a folded constant was: without
+fast_math the results are bitwise those of the folded constants; with it (Taichi's default)
+the compiler reassociates a loaded value otherwise than a constant, which moves the last bits
+(the Poiseuille L2 at dp 0.02 from its 14th digit on).
 """
 import taichi as ti
 
