@@ -40,7 +40,7 @@ class PairPhysics:
         inv_r = 1.0 / r
         u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
         R = self.prm
-        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None])
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
         a = (-2.0 * R.mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
@@ -53,7 +53,7 @@ class PairPhysics:
     def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
         """(drho_i/dt) / rho_i of the pair: eq. (3), V* from eq. (1) without forming U*."""
         R = self.prm
-        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, R.c0[None], e_ij)
+        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, R.inv_c0[None], e_ij)
         return 2.0 * R.mass[None] * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
 
     @ti.func

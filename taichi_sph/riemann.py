@@ -29,26 +29,27 @@ def beta_zhang(u_l, u_r, c0, eta):
 
 
 @ti.func
-def beta_new(u_l, u_r, c0):
+def beta_new(u_l, u_r, c0, inv_c0_sq):
     """Paper eq. (6): beta = c0 min(1, Ma^2) when U_l < U_r, else 0,
-    with Ma^2 = min(U_l^2, U_r^2) / c0^2."""
+    with Ma^2 = min(U_l^2, U_r^2) / c0^2; inv_c0_sq = 1/c0^2 (a run parameter: a product in
+    the pair loop, where the compiler would keep a division by c0^2)."""
     beta = 0.0
     if u_l < u_r:
-        mach2 = ti.min(u_l * u_l, u_r * u_r) / (c0 * c0)
+        mach2 = ti.min(u_l * u_l, u_r * u_r) * inv_c0_sq
         beta = c0 * ti.min(1.0, mach2)
     return beta
 
 
 @ti.func
-def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta):
-    """Dispatch at compile time on the run's beta formulation."""
+def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq):
+    """Dispatch at compile time on the run's beta formulation (inv_c0_sq = 1/c0^2, for new)."""
     beta = 0.0
     if ti.static(kind == "c0"):
         beta = beta_c0(u_l, u_r, c0)
     elif ti.static(kind == "zhang"):
         beta = beta_zhang(u_l, u_r, c0, eta)
     else:
-        beta = beta_new(u_l, u_r, c0)
+        beta = beta_new(u_l, u_r, c0, inv_c0_sq)
     return beta
 
 
@@ -77,9 +78,10 @@ def interface_vector_velocity(rho_l, rho_r, v_l, v_r, u_star, e_ij):
 
 
 @ti.func
-def interface_vector_velocity_direct(rho_l, rho_r, v_l, v_r, p_l, p_r, c0, e_ij):
+def interface_vector_velocity_direct(rho_l, rho_r, v_l, v_r, p_l, p_r, inv_c0, e_ij):
     """The same V* without forming U*: eq. (1) is U* = U_bar + (P_l - P_r)/(c0 (rho_l + rho_r))
-    with U_bar = v_bar.e_ij, so V* = v_bar + (P_l - P_r)/(c0 (rho_l + rho_r)) e_ij."""
+    with U_bar = v_bar.e_ij, so V* = v_bar + (P_l - P_r)/(c0 (rho_l + rho_r)) e_ij. inv_c0 = 1/c0
+    (a run parameter: a product in the pair loop, where the compiler would keep a division)."""
     inv_sum = 1.0 / (rho_l + rho_r)
     v_bar = (rho_l * v_l + rho_r * v_r) * inv_sum
-    return v_bar + ((p_l - p_r) * (1.0 / c0) * inv_sum) * e_ij
+    return v_bar + ((p_l - p_r) * inv_c0 * inv_sum) * e_ij

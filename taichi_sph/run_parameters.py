@@ -24,7 +24,7 @@ the compiler reassociates a loaded value otherwise than a constant, which moves 
 """
 import taichi as ti
 
-SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band")
+SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq")
 VECTORS = ("g", "v_wall")
 
 
@@ -39,13 +39,14 @@ class RunParameters:
             setattr(self, name, ti.field(float, ()))
         for name in VECTORS:
             setattr(self, name, ti.Vector.field(2, float, ()))
-        self._fill(float(cfg.c0), float(cfg.rho0), float(cfg.eta), float(cfg.mass), float(cfg.rho0 * cfg.nu),
+        c0 = float(cfg.c0)
+        self._fill(c0, float(cfg.rho0), float(cfg.eta), float(cfg.mass), float(cfg.rho0 * cfg.nu),
                    float(cfg.cfl), float(cfg.density_band), float(cfg.body_force[0]), float(cfg.body_force[1]),
-                   float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1]))
+                   float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1]), 1.0 / c0, 1.0 / (c0 * c0))
 
     @ti.kernel
     def _fill(self, c0: float, rho0: float, eta: float, mass: float, mu: float, cfl: float,
-              density_band: float, gx: float, gy: float, wx: float, wy: float):
+              density_band: float, gx: float, gy: float, wx: float, wy: float, inv_c0: float, inv_c0_sq: float):
         self.c0[None] = c0
         self.rho0[None] = rho0
         self.eta[None] = eta
@@ -55,6 +56,8 @@ class RunParameters:
         self.density_band[None] = density_band
         self.g[None] = ti.Vector([gx, gy])
         self.v_wall[None] = ti.Vector([wx, wy])
+        self.inv_c0[None] = inv_c0
+        self.inv_c0_sq[None] = inv_c0_sq
 
     def values(self):
         """{name: the value the kernels read} (host copies: floats, 2-tuples for the vectors)."""

@@ -11,7 +11,7 @@ KINDS = riemann.BETA_KINDS
 # ------------------------------------------------------------------ wrappers
 @ti.kernel
 def _beta_k(kind: ti.template(), u_l: float, u_r: float, c0: float, eta: float) -> float:
-    return riemann.beta_velocity(kind, u_l, u_r, c0, eta)
+    return riemann.beta_velocity(kind, u_l, u_r, c0, eta, 1.0 / (c0 * c0))
 
 
 @ti.kernel
@@ -26,7 +26,7 @@ def _beta_zhang_k(u_l: float, u_r: float, c0: float, eta: float) -> float:
 
 @ti.kernel
 def _beta_new_k(u_l: float, u_r: float, c0: float) -> float:
-    return riemann.beta_new(u_l, u_r, c0)
+    return riemann.beta_new(u_l, u_r, c0, 1.0 / (c0 * c0))
 
 
 @ti.kernel
@@ -212,7 +212,7 @@ def test_vector_interface_velocity_consistent_with_u_star_on_equal_states():
 def _v_star_direct_k(rho_l: float, rho_r: float, v_l: ti.types.ndarray(), v_r: ti.types.ndarray(),
                      p_l: float, p_r: float, c0: float, e: ti.types.ndarray(), out: ti.types.ndarray()):
     vs = riemann.interface_vector_velocity_direct(rho_l, rho_r, ti.Vector([v_l[0], v_l[1]]),
-                                                  ti.Vector([v_r[0], v_r[1]]), p_l, p_r, c0,
+                                                  ti.Vector([v_r[0], v_r[1]]), p_l, p_r, 1.0 / c0,
                                                   ti.Vector([e[0], e[1]]))
     out[0] = vs[0]
     out[1] = vs[1]
