@@ -33,11 +33,8 @@ def beta_new(u_l, u_r, c0, inv_c0_sq):
     """Paper eq. (6): beta = c0 min(1, Ma^2) when U_l < U_r, else 0,
     with Ma^2 = min(U_l^2, U_r^2) / c0^2; inv_c0_sq = 1/c0^2 (a run parameter: a product in
     the pair loop, where the compiler would keep a division by c0^2)."""
-    beta = 0.0
-    if u_l < u_r:
-        mach2 = ti.min(u_l * u_l, u_r * u_r) * inv_c0_sq
-        beta = c0 * ti.min(1.0, mach2)
-    return beta
+    mach2 = ti.min(u_l * u_l, u_r * u_r) * inv_c0_sq
+    return ti.select(u_l < u_r, c0 * ti.min(1.0, mach2), 0.0)
 
 
 @ti.func
