@@ -43,7 +43,7 @@ class PairPhysics:
         beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
-        a = (-2.0 * R.mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
+        a = (-R.two_mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
             a += (R.mass[None] * 2.0 * R.mu[None] * r_ij.dot(grad_w) * inv_rho_j
                   / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
@@ -54,7 +54,7 @@ class PairPhysics:
         """(drho_i/dt) / rho_i of the pair: eq. (3), V* from eq. (1) without forming U*."""
         R = self.prm
         v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, R.inv_c0[None], e_ij)
-        return 2.0 * R.mass[None] * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
+        return R.two_mass[None] * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
 
     @ti.func
     def _zero_rate_acc(self):

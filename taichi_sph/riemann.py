@@ -32,7 +32,9 @@ def beta_zhang(u_l, u_r, c0, eta):
 def beta_new(u_l, u_r, c0, inv_c0_sq):
     """Paper eq. (6): beta = c0 min(1, Ma^2) when U_l < U_r, else 0,
     with Ma^2 = min(U_l^2, U_r^2) / c0^2; inv_c0_sq = 1/c0^2 (a run parameter: a product in
-    the pair loop, where the compiler would keep a division by c0^2)."""
+    the pair loop, where the compiler would keep a division by c0^2). Branch-free, so that c0
+    and 1/c0^2 are read on every pair: read in a branch, the vectorised pair loop gathered them
+    from memory on every pass (rates 6-11 % slower, jets 3.4k, f64)."""
     mach2 = ti.min(u_l * u_l, u_r * u_r) * inv_c0_sq
     return ti.select(u_l < u_r, c0 * ti.min(1.0, mach2), 0.0)
 

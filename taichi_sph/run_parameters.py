@@ -12,19 +12,20 @@ h and dp stay compile-time (Solver.h, cfg.dp): they set the neighbour grid (its 
 cell width and counts) and the particle count, which are compiled in anyway, so a run-time h
 would bring no cache hit; and it would cost two divisions a pair, because fast_math lets LLVM
 reassociate r * (0.5 / h) and the kernel's factor -35/(4 pi h^4) into divisions inside the pair
-loop (measured: the 13k jets' rates kernel 10-15 % slower). The mass rho0 dp^2 is run-time (a
-product, no division), with rho0.
+loop (measured: the jets' rates kernel 10-14 % slower). The mass rho0 dp^2 is run-time, with
+rho0.
 
 Filled once from SolverConfig by one kernel launch whose arguments are the values (a
 `field[None] = value` from Python launches, and compiles, a writer kernel per field). Each
-value is rounded from the host's f64 to the run's precision, as a folded constant was: without
-fast_math the results are bitwise those of the folded constants; with it (Taichi's default)
-the compiler reassociates a loaded value otherwise than a constant, which moves the last bits
-(the Poiseuille L2 at dp 0.02 from its 14th digit on).
+value is rounded from the host's f64 to the run's precision, as a folded constant was. Results
+move in the last bits only: under fast_math (Taichi's default) the compiler reassociates a
+loaded value otherwise than a constant (the README's figures move from their 13th significant
+digit on); without it they are bitwise the folded constants' but for beta new, whose Ma^2 is
+a product by 1/c0^2 now, as fast_math made of the constant.
 """
 import taichi as ti
 
-SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq")
+SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq", "two_mass")
 VECTORS = ("g", "v_wall")
 
 
@@ -32,7 +33,11 @@ VECTORS = ("g", "v_wall")
 class RunParameters:
     """c0 [m/s], rho0 [kg/m^3], eta (zhang's, eq. 5), mass = rho0 dp^2 [kg per unit depth],
     mu = rho0 nu [Pa s], cfl, density_band (the guard's), g (body force [m/s^2]) and v_wall
-    (wall velocity [m/s]): each a 0-d field in the run's precision, read as `prm.c0[None]`."""
+    (wall velocity [m/s]): each a 0-d field in the run's precision, read as `prm.c0[None]`.
+    Derived on the host (f64, as the compiler folded them from constants), for the pair loops:
+    inv_c0 = 1/c0 and inv_c0_sq = 1/c0^2 (a division by a run-time value stays a division a
+    pair: fast_math has no reciprocal licence), two_mass = 2 mass (the factor 2 of eqs. 3, 4:
+    a product of two run-time values is not hoisted once reassociated with the pair's terms)."""
 
     def __init__(self, cfg):
         for name in SCALARS:
@@ -42,11 +47,13 @@ class RunParameters:
         c0 = float(cfg.c0)
         self._fill(c0, float(cfg.rho0), float(cfg.eta), float(cfg.mass), float(cfg.rho0 * cfg.nu),
                    float(cfg.cfl), float(cfg.density_band), float(cfg.body_force[0]), float(cfg.body_force[1]),
-                   float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1]), 1.0 / c0, 1.0 / (c0 * c0))
+                   float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1]), 1.0 / c0, 1.0 / (c0 * c0),
+                   2.0 * float(cfg.mass))
 
     @ti.kernel
     def _fill(self, c0: float, rho0: float, eta: float, mass: float, mu: float, cfl: float,
-              density_band: float, gx: float, gy: float, wx: float, wy: float, inv_c0: float, inv_c0_sq: float):
+              density_band: float, gx: float, gy: float, wx: float, wy: float, inv_c0: float, inv_c0_sq: float,
+              two_mass: float):
         self.c0[None] = c0
         self.rho0[None] = rho0
         self.eta[None] = eta
@@ -58,6 +65,7 @@ class RunParameters:
         self.v_wall[None] = ti.Vector([wx, wy])
         self.inv_c0[None] = inv_c0
         self.inv_c0_sq[None] = inv_c0_sq
+        self.two_mass[None] = two_mass
 
     def values(self):
         """{name: the value the kernels read} (host copies: floats, 2-tuples for the vectors)."""
