@@ -45,7 +45,7 @@ class PairPhysics:
         inv_rho_j = 1.0 / rho_j
         a = (-R.two_mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
-            a += (R.mass[None] * 2.0 * R.mu[None] * r_ij.dot(grad_w) * inv_rho_j
+            a += (R.two_mass_mu[None] * r_ij.dot(grad_w) * inv_rho_j
                   / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
         return a, beta
 

@@ -25,7 +25,8 @@ a product by 1/c0^2 now, as fast_math made of the constant.
 """
 import taichi as ti
 
-SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq", "two_mass")
+SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq", "two_mass",
+           "two_mass_mu")
 VECTORS = ("g", "v_wall")
 
 
@@ -36,8 +37,9 @@ class RunParameters:
     (wall velocity [m/s]): each a 0-d field in the run's precision, read as `prm.c0[None]`.
     Derived on the host (f64, as the compiler folded them from constants), for the pair loops:
     inv_c0 = 1/c0 and inv_c0_sq = 1/c0^2 (a division by a run-time value stays a division a
-    pair: fast_math has no reciprocal licence), two_mass = 2 mass (the factor 2 of eqs. 3, 4:
-    a product of two run-time values is not hoisted once reassociated with the pair's terms)."""
+    pair: fast_math has no reciprocal licence), two_mass = 2 mass (the factor 2 of eqs. 3, 4)
+    and two_mass_mu = 2 mass mu (Morris): a product of run-time values is not hoisted once
+    reassociated with the pair's terms, and in f32 it would round otherwise than the constant."""
 
     def __init__(self, cfg):
         for name in SCALARS:
@@ -48,12 +50,12 @@ class RunParameters:
         self._fill(c0, float(cfg.rho0), float(cfg.eta), float(cfg.mass), float(cfg.rho0 * cfg.nu),
                    float(cfg.cfl), float(cfg.density_band), float(cfg.body_force[0]), float(cfg.body_force[1]),
                    float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1]), 1.0 / c0, 1.0 / (c0 * c0),
-                   2.0 * float(cfg.mass))
+                   2.0 * float(cfg.mass), 2.0 * float(cfg.mass) * float(cfg.rho0 * cfg.nu))
 
     @ti.kernel
     def _fill(self, c0: float, rho0: float, eta: float, mass: float, mu: float, cfl: float,
               density_band: float, gx: float, gy: float, wx: float, wy: float, inv_c0: float, inv_c0_sq: float,
-              two_mass: float):
+              two_mass: float, two_mass_mu: float):
         self.c0[None] = c0
         self.rho0[None] = rho0
         self.eta[None] = eta
@@ -66,6 +68,7 @@ class RunParameters:
         self.inv_c0[None] = inv_c0
         self.inv_c0_sq[None] = inv_c0_sq
         self.two_mass[None] = two_mass
+        self.two_mass_mu[None] = two_mass_mu
 
     def values(self):
         """{name: the value the kernels read} (host copies: floats, 2-tuples for the vectors)."""

@@ -65,7 +65,7 @@ def test_each_solver_reads_its_own_numbers():
     a = _solver(10.0)
     assert a.prm.values() == {"c0": 10.0, "rho0": 1000.0, "eta": 3.0, "mass": 1000.0 * 0.1 * 0.1, "mu": 1.0,
                               "cfl": 0.25, "density_band": 0.2, "inv_c0": 1.0 / 10.0, "inv_c0_sq": 1.0 / 100.0,
-                              "two_mass": 2.0 * (1000.0 * 0.1 * 0.1),
+                              "two_mass": 2.0 * (1000.0 * 0.1 * 0.1), "two_mass_mu": 2.0 * (1000.0 * 0.1 * 0.1),
                               "g": (0.5, -9.81), "v_wall": (0.25, 0.0)}
     b = _solver(20.0, eta=0.5)
     assert b.prm.values()["c0"] == 20.0 and b.prm.values()["eta"] == 0.5 and a.prm.values()["c0"] == 10.0

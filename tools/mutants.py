@@ -93,8 +93,8 @@ MUTATIONS = (
     M("walls: no-slip velocity copied, not mirrored", "v_w = 2.0 * v_wall - sum_vw / sum_w", "v_w = sum_vw / sum_w"),
     M("walls: density from p / c0", "return rho0 + p_w / (c0 * c0)", "return rho0 + p_w / c0"),
     # viscosity
-    M("viscosity: Morris term 10 % strong", "a += (R.mass[None] * 2.0 * R.mu[None]",
-      "a += (R.mass[None] * 2.2 * R.mu[None]"),
+    M("viscosity: Morris term 10 % strong", "a += (R.two_mass_mu[None] * r_ij",
+      "a += (1.1 * R.two_mass_mu[None] * r_ij"),
     M("viscosity: sign", "/ (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])",
       "/ (r * r + 0.01 * self.h * self.h)) * (self.vel[j] - self.vel[i])"),
     # continuity and momentum
