@@ -110,7 +110,7 @@ class NeighbourhoodProbe:
         rho = S.dens[j]  # walls: the extrapolated density
         if P.kind[j] == FLUID:
             rho = P.rho[j]
-        return S.mass / rho
+        return S.prm.mass[None] / rho
 
     @ti.func
     def _probe_task(self, i, j, r_ij, r, acc: ti.template()):

@@ -107,7 +107,7 @@ class FreeSurface:
     def _concentration_task(self, i, j, r_ij, r, acc: ti.template()):
         S = self.s
         rho_j = self._density(j)
-        vol_j = S.mass / rho_j
+        vol_j = S.prm.mass[None] / rho_j
         f = kernel_gradient_factor(r, S.h)
         acc.grad_rho += (vol_j * (rho_j - S.particles.rho[i]) * f) * r_ij
         w = wendland_c2(r, S.h)
@@ -124,7 +124,7 @@ class FreeSurface:
         if S.particles.kind[j] == FLUID:
             if self.div_r[j] < SURFACE_DIVERGENCE:
                 acc.count += 1
-            acc.grad += (S.mass / S.particles.rho[j] * wendland_c2(r, S.h)) * self.grad_c[j]
+            acc.grad += (S.prm.mass[None] / S.particles.rho[j] * wendland_c2(r, S.h)) * self.grad_c[j]
 
     @ti.func
     def detect_loops(self):
@@ -147,7 +147,8 @@ class FreeSurface:
             c = INTERIOR
             n_i = ti.Vector.zero(float, 2)
             if P.kind[i] == FLUID:
-                band = self.BandAcc(count=0, grad=(S.mass / P.rho[i] * wendland_c2(0.0, S.h)) * self.grad_c[i])
+                band = self.BandAcc(count=0, grad=(S.prm.mass[None] / P.rho[i] * wendland_c2(0.0, S.h))
+                                    * self.grad_c[i])
                 S.pairs.for_each_neighbour(i, self._band_task, band)
                 c = surface_class(self.div_r[i], band.count)
                 n_i = outward_normal(band.grad)

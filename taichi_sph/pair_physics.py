@@ -39,20 +39,22 @@ class PairPhysics:
         # U = v.e_ij formed as -(v.r_ij)/r: measurably faster here than the dot with e_ij
         inv_r = 1.0 / r
         u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
-        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, self.c0, self.eta)
+        R = self.prm
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
-        a = (-2.0 * self.mass * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
+        a = (-R.two_mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
-            a += (self.mass * 2.0 * self.mu * r_ij.dot(grad_w) * inv_rho_j
+            a += (R.two_mass_mu[None] * r_ij.dot(grad_w) * inv_rho_j
                   / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
         return a, beta
 
     @ti.func
     def _continuity_term(self, i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j):
         """(drho_i/dt) / rho_i of the pair: eq. (3), V* from eq. (1) without forming U*."""
-        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, self.c0, e_ij)
-        return 2.0 * self.mass * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
+        R = self.prm
+        v_star = riemann.interface_vector_velocity_direct(rho_i, rho_j, v_l, v_r, p_l, p_r, R.inv_c0[None], e_ij)
+        return R.two_mass[None] * (1.0 / rho_j) * (self.vel[i] - v_star).dot(grad_w)
 
     @ti.func
     def _zero_rate_acc(self):
@@ -107,7 +109,7 @@ class PairPhysics:
         sum_j V_j r_ji (x) grad W whose inverse corrects them (exact for linear fields)."""
         P = self.particles
         grad_w = kernel_gradient_factor(r, self.h) * r_ij
-        vol_j = self.mass * (1.0 / self.dens[j])
+        vol_j = self.prm.mass[None] * (1.0 / self.dens[j])
         acc.moment += vol_j * (-r_ij).outer_product(grad_w)
         acc.grad_p += vol_j * (P.p[j] - P.p[i]) * grad_w
         acc.grad_v += vol_j * (self.vel[j] - self.vel[i]).outer_product(grad_w)
@@ -115,7 +117,7 @@ class PairPhysics:
     @ti.func
     def _velocity_gradient_task(self, i, j, r_ij, r, acc: ti.template()):
         grad_w = kernel_gradient_factor(r, self.h) * r_ij
-        acc += self.mass / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
+        acc += self.prm.mass[None] / self.dens[j] * (self.vel[j] - self.vel[i]).outer_product(grad_w)
 
     @ti.func
     def _wall_task(self, i, j, r_ij, r, acc: ti.template()):

@@ -107,14 +107,15 @@ class Shifting:
         P = S.particles
         F = self.surface
         F.detect_loops()
-        mach = ti.sqrt(speed2) / S.c0
+        R = S.prm
+        mach = ti.sqrt(speed2) / R.c0[None]
         S._reset_reductions()
         for i in range(S.n):
             if P.kind[i] == FLUID:
-                d = shift_of(F.grad_c[i], mach, S.cfg.cfl, S.h)
+                d = shift_of(F.grad_c[i], mach, R.cfl[None], S.h)
                 if F.surface[i] != INTERIOR:
                     d = without_outward_part(d, F.normal[i])
-                d = capped(d + shift_of(F.grad_c_close[i], mach, S.cfg.cfl, S.h), S.cfg.dp)
+                d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], S.h), S.cfg.dp)
                 P.x[i] = S._drifted(P.x[i], d, 1.0)
                 P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
                 S._output_pressure(i)

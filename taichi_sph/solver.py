@@ -21,6 +21,7 @@ from .neighbours import CellGrid, fitting_reach
 from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
                                STATUS_TEXT, ParticleKernels)
 from .particles import FLUID, WALL, Particles
+from .run_parameters import RunParameters
 
 class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
     def __init__(self, cfg: SolverConfig, x, v, rho, kind):
@@ -58,20 +59,15 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
                                    serial=self.serial_pairs)
         self.list_builds = 0
-        # compile-time constants of the kernels
+        # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
+        self.prm = RunParameters(cfg)
+        # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
+        # neighbour grid and the particle count, compiled in anyway (run_parameters.py)
         self.h = cfg.h
-        self.c0 = float(cfg.c0)
-        self.rho0 = float(cfg.rho0)
-        self.mass = cfg.mass
-        self.eta = float(cfg.eta)
         self.beta_kind = cfg.beta
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
-        self.density_band = float(cfg.density_band)
         self.viscous = cfg.nu > 0
-        self.mu = cfg.rho0 * cfg.nu
-        self.g = ti.Vector([float(cfg.body_force[0]), float(cfg.body_force[1])])
-        self.v_wall = ti.Vector([float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1])])
         self.status = ti.field(ti.i32, ())
         self.status_index = ti.field(ti.i32, ())
         self.max_speed2 = ti.field(float, ())
@@ -197,11 +193,11 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         cfg = self.cfg
         v_max = math.sqrt(max(self._v_max2, 0.0))
         a_max = math.sqrt(max(self._a_max2, 0.0))
-        dt = cfg.cfl * self.h / (self.c0 + v_max)
+        dt = cfg.cfl * cfg.h / (cfg.c0 + v_max)
         if self.viscous:
-            dt = min(dt, 0.125 * self.h * self.h / cfg.nu)
+            dt = min(dt, 0.125 * cfg.h * cfg.h / cfg.nu)
         if a_max > 0:
-            dt = min(dt, 0.25 * math.sqrt(self.h / a_max))
+            dt = min(dt, 0.25 * math.sqrt(cfg.h / a_max))
         return dt
 
     def step(self, dt):
