@@ -33,7 +33,7 @@ class SolverConfig:
     integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two) | symplectic
     cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench.py)
     neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi ((support + skin)/dp)^2, rounded up to 8
-    neighbour_skin: float = 0.3    # [dp] the lists' margin (Verlet lists, tools/bench.py); 0: rebuilt every step
+    neighbour_skin: float = 0.5    # [dp] the lists' margin (Verlet lists, tools/bench.py); 0: rebuilt every step
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)

@@ -35,7 +35,7 @@ Two rate evaluations and two binnings a step: about twice the midpoint's cost (t
 "bin" above is the binning, the permutation by cell and the neighbour lists when the solver says
 the lists must be rebuilt (`rebuild`, solver.py: every step with no skin, else when a particle
 may have moved more than skin/2 since the last build); otherwise the lists of the last build
-serve. Every step's last loop also runs the guard and the time step's reductions
+serve, refreshed at the stage's positions (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions
 (particle_kernels.py) on the state it has just written.
 """
 import taichi as ti
@@ -94,8 +94,7 @@ class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook,
                 P.v_mid[i] = P.v[i] + half_dt * P.acc[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], half_dt)
                 s._stage_pressure(i)
-        if ti.static(rebuild):
-            s._rebuild_loops(with_list)
+        s._lists_for_stage(rebuild, with_list)
 
     @ti.kernel
     def _rates_and_update(self, dt: float):
@@ -175,8 +174,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
                 P.rho_mid[i] = P.rho[i]
                 P.v_mid[i] = P.v[i]
                 s._stage_pressure(i)
-        if ti.static(rebuild):
-            s._rebuild_loops(with_list)
+        s._lists_for_stage(rebuild, with_list)
 
     @ti.kernel
     def _predictor(self, dt: float):
@@ -193,8 +191,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
 
     @ti.kernel
     def _rebin_half_step(self, rebuild: ti.template(), with_list: ti.template()):
-        if ti.static(rebuild):
-            self.s._rebuild_loops(with_list)
+        self.s._lists_for_stage(rebuild, with_list)
 
     @ti.kernel
     def _corrector(self, dt: float):
@@ -219,9 +216,11 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
         self._stage(lambda rb, wl: self.start(0.0, rb, wl), rebuild)
         self._walls_and_gradients()
         s._phase("rates", lambda: self._predictor(dt))
-        # the corrector's stage x^h = x^n + dt/2 v^n: a list built at x^n may need a rebuild
-        if s._half_step_needs_rebuild(dt, rebuild):
-            self._stage(self._rebin_half_step, True)
+        # the corrector's stage x^h = x^n + dt/2 v^n: lists built at x^n may need a rebuild,
+        # and lists with a skin a refresh at least
+        rebuild_half = s._half_step_needs_rebuild(dt, rebuild)
+        if rebuild_half or s.skin > 0.0:
+            self._stage(self._rebin_half_step, rebuild_half)
         self._walls_and_gradients()
         s._phase("rates", lambda: self._corrector(dt))
 

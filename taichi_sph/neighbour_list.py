@@ -14,13 +14,16 @@ No truncation: each particle has `capacity` slots. A particle with more neighbou
 true count, and the loops traverse the grid for it instead: the same neighbours, only slower.
 `statistics()` reports the largest count and how many particles overflowed.
 
-Skin (Verlet lists, SolverConfig.neighbour_skin): the list holds the neighbours closer than
+Skin (Verlet lists, SolverConfig.neighbour_skin): the list holds the candidates closer than
 support + skin at its build and records every particle's position then (`x_built`). As long as
-no particle has moved more than skin/2 since, every pair closer than the support is in it (two
-particles approach by at most skin), so the loops keep using it and test the distance
-themselves; the solver rebuilds it (with the binning and the permutation by cell) only when the
-displacement it measures each step says so (solver.py). Skin 0: a list of the support alone,
-built every step, traversed without the test (the scheme as it was, to the last bit).
+no particle has moved more than skin/2 since, every pair closer than the support is among them
+(two particles approach by at most skin), so the solver rebuilds it (with the binning and the
+permutation by cell) only when the displacement it measures each step says so (solver.py).
+Each step, `refresh` moves the candidates within the support at the stage's positions to the
+front of each particle's slots (`inner` of them), so the pair loops run over exactly the
+neighbours, branch-free, as before: the distance test is paid once a step, not once a loop,
+and the skin's candidates cost no pair physics. Skin 0: a list of the support alone, built
+every step (the scheme as it was, to the last bit).
 """
 import math
 
@@ -47,7 +50,8 @@ class NeighbourList:
         self.serial = bool(serial)
         self.capacity = int(capacity)
         self.neighbours = ti.field(ti.i32, self.n * self.capacity)  # particle i: [i K, i K + K)
-        self.count = ti.field(ti.i32, self.n)
+        self.count = ti.field(ti.i32, self.n)   # candidates (within support + skin at the build)
+        self.inner = ti.field(ti.i32, self.n)   # of which the first `inner` are within the support now
         self.x_built = ti.Vector.field(2, float, self.n)  # positions at the last build
         self.max_count = ti.field(ti.i32, ())
         self.overflowing = ti.field(ti.i32, ())
@@ -70,6 +74,40 @@ class NeighbourList:
             self.grid.for_each_candidate(i, self._record, slot)
             self.count[i] = slot
             self.x_built[i] = self.grid.x[i]
+            self.inner[i] = slot
+            if ti.static(self.skin > 0.0):
+                self._partition(i)
+
+    @ti.func
+    def _partition(self, i):
+        """Moves the candidates within the support to the front, in their order (a Lomuto pass:
+        one distance test a candidate), and sets inner[i] to their number."""
+        c = self.count[i]
+        if c <= self.capacity:
+            xi = self.grid.x[i]
+            base = i * self.capacity
+            support2 = self.grid.support * self.grid.support
+            w = 0
+            for k in range(c):
+                j = self.neighbours[base + k]
+                r_ij = self.grid.separation(xi, j)
+                if r_ij.dot(r_ij) < support2:
+                    self.neighbours[base + k] = self.neighbours[base + w]
+                    self.neighbours[base + w] = j
+                    w += 1
+            self.inner[i] = w
+
+    @ti.func
+    def refresh_loops(self):
+        """The candidates within the support at the current positions, first (a top-level loop:
+        each step's first launch fuses it; the lists must still hold every pair, solver.py)."""
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.n):
+            self._partition(i)
+
+    @ti.kernel
+    def refresh(self):
+        self.refresh_loops()
 
     @ti.kernel
     def build(self):
@@ -83,15 +121,10 @@ class NeighbourList:
         if c <= self.capacity:
             xi = self.grid.x[i]
             base = i * self.capacity
-            for k in range(c):
+            for k in range(self.inner[i]):  # those within the support at the last refresh
                 j = self.neighbours[base + k]
                 r_ij = self.grid.separation(xi, j)
-                r2 = r_ij.dot(r_ij)
-                if ti.static(self.skin > 0.0):  # the list holds the skin's candidates too
-                    if r2 < self.grid.support * self.grid.support:
-                        task(i, j, r_ij, ti.sqrt(r2), acc)
-                else:
-                    task(i, j, r_ij, ti.sqrt(r2), acc)
+                task(i, j, r_ij, ti.sqrt(r_ij.dot(r_ij)), acc)
         else:  # more neighbours than slots: the grid finds them all
             self.grid.for_each_neighbour(i, task, acc)
 

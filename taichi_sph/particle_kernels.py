@@ -69,6 +69,15 @@ class ParticleKernels(PairPhysics):
         if ti.static(with_list):
             self.pairs.build_loops()
 
+    @ti.func
+    def _lists_for_stage(self, rebuild: ti.template(), with_list: ti.template()):
+        """The lists at a stage's positions: rebuilt (binning included), or, with a skin,
+        refreshed (the candidates within the support first)."""
+        if ti.static(rebuild):
+            self._rebuild_loops(with_list)
+        elif ti.static(self.skin > 0.0):
+            self.pairs.refresh_loops()
+
     @ti.kernel
     def _rebuild(self):
         """Bins, permutes and rebuilds the lists at the current positions, between steps."""

@@ -129,14 +129,18 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         return rebuilt_at_start and 0.5 * dt * math.sqrt(max(self._v_max2, 0.0)) > 0.499 * self.skin
 
     def ensure_lists_current(self):
-        """Rebuilds the lists (binning and permutation included) if a particle has moved more
-        than skin/2 since their build, so that a loop at the current positions (free surface,
-        shifting, diagnostics) sees every pair. With no skin the lists of the step's stage
-        serve as before (they miss nothing the step's drift did not move across the support)."""
-        if self.skin > 0.0 and self.list_builds > 0 and self._displacement2 > (0.499 * self.skin) ** 2:
-            self._phase("binning", self._rebuild)
-            self.list_builds += 1
-            self._displacement2 = 0.0
+        """The lists at the current positions, for a loop that reads them there (free surface,
+        shifting, diagnostics): rebuilt (binning and permutation included) if a particle has
+        moved more than skin/2 since their build, else refreshed. With no skin the lists of the
+        step's stage serve as before (they miss only what the step's second half-drift moved
+        across the support)."""
+        if self.skin > 0.0 and self.list_builds > 0:
+            if self._displacement2 > (0.499 * self.skin) ** 2:
+                self._phase("binning", self._rebuild)
+                self.list_builds += 1
+                self._displacement2 = 0.0
+            else:
+                self._phase("neighbour list", self.pairs.refresh)
 
     # ---------------------------------------------------------------- steps
     def _advance_one(self, dt, rebuild=None):
@@ -162,6 +166,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         if self.skin > 0.0:  # the step without a rebuild, and the rebuild between steps, compiled now
             self._advance_one(0.0, rebuild=False)
             self._rebuild()
+            self.pairs.refresh()
             self.list_builds += 1
         return self.check()
 
