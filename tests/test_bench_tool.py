@@ -128,7 +128,11 @@ def test_recompile_c0_is_new_for_every_configuration():
 def test_skin_without_the_config_field_fails_in_one_line():
     import dataclasses
     from taichi_sph.config import ConfigError, SolverConfig
-    if "neighbour_skin" in {f.name for f in dataclasses.fields(SolverConfig)}:
-        pytest.skip("SolverConfig has neighbour_skin: the worker would run")
+
+    @dataclasses.dataclass
+    class OldConfig:  # an older tree's SolverConfig, timed side by side
+        dp: float = 0.01
     with pytest.raises(ConfigError, match="no field neighbour_skin"):
-        bench.worker(dict(config(skin=0.3), arch="cpu"))
+        bench.check_skin_supported(config(skin=0.3), OldConfig)
+    bench.check_skin_supported(config(), OldConfig)  # no --skin: nothing to check
+    bench.check_skin_supported(config(skin=0.3), SolverConfig)

@@ -119,13 +119,19 @@ def build(c):
     return scene.build(args)
 
 
+def check_skin_supported(c, config_class):
+    """A --skin configuration on a taichi_sph whose SolverConfig has no neighbour_skin (an older
+    tree timed side by side) fails in one line, before Taichi starts."""
+    import dataclasses
+    from taichi_sph.config import ConfigError
+    if c.get("skin") is not None and "neighbour_skin" not in {f.name for f in dataclasses.fields(config_class)}:
+        raise ConfigError(f"--skin {c['skin']:g}: this taichi_sph's SolverConfig has no field neighbour_skin")
+
+
 def worker(c):
     import numpy as np
-    if c.get("skin") is not None:  # checked before Taichi starts: fails fast, in one line
-        import dataclasses
-        from taichi_sph.config import ConfigError, SolverConfig
-        if "neighbour_skin" not in {f.name for f in dataclasses.fields(SolverConfig)}:
-            raise ConfigError(f"--skin {c['skin']:g}: this taichi_sph's SolverConfig has no field neighbour_skin")
+    from taichi_sph.config import SolverConfig
+    check_skin_supported(c, SolverConfig)
     from taichi_sph import backend
     extra = {"cpu_max_num_threads": c["threads"]} if c.get("threads") else {}
     arch = backend.init(c["arch"], c["precision"], quiet=True, **extra)
