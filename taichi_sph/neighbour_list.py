@@ -92,8 +92,9 @@ class NeighbourList:
                 j = self.neighbours[base + k]
                 r_ij = self.grid.separation(xi, j)
                 if r_ij.dot(r_ij) < support2:
-                    self.neighbours[base + k] = self.neighbours[base + w]
-                    self.neighbours[base + w] = j
+                    if k != w:  # (most are in place already: no store)
+                        self.neighbours[base + k] = self.neighbours[base + w]
+                        self.neighbours[base + w] = j
                     w += 1
             self.inner[i] = w
 
@@ -105,9 +106,6 @@ class NeighbourList:
         for i in range(self.n):
             self._partition(i)
 
-    @ti.kernel
-    def refresh(self):
-        self.refresh_loops()
 
     @ti.kernel
     def build(self):

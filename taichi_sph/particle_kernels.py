@@ -78,10 +78,6 @@ class ParticleKernels(PairPhysics):
         elif ti.static(self.skin > 0.0):
             self.pairs.refresh_loops()
 
-    @ti.kernel
-    def _rebuild(self):
-        """Bins, permutes and rebuilds the lists at the current positions, between steps."""
-        self._rebuild_loops(True)
 
     @ti.func
     def _output_pressure(self, i):

@@ -135,12 +135,13 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         step's stage serve as before (they miss only what the step's second half-drift moved
         across the support)."""
         if self.skin > 0.0 and self.list_builds > 0:
-            if self._displacement2 > (0.499 * self.skin) ** 2:
-                self._phase("binning", self._rebuild)
+            # the step's own first stage with no drift (the kernels are compiled already): it
+            # sets the stage states to the state and p to its EOS, as a step's end leaves them
+            rebuild = self._displacement2 > (0.499 * self.skin) ** 2
+            self._phase("binning", lambda: self.integrator.start(0.0, rebuild, rebuild))
+            if rebuild:
                 self.list_builds += 1
                 self._displacement2 = 0.0
-            else:
-                self._phase("neighbour list", self.pairs.refresh)
 
     # ---------------------------------------------------------------- steps
     def _advance_one(self, dt, rebuild=None):
@@ -165,9 +166,6 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self._advance_one(0.0, rebuild=True)
         if self.skin > 0.0:  # the step without a rebuild, and the rebuild between steps, compiled now
             self._advance_one(0.0, rebuild=False)
-            self._rebuild()
-            self.pairs.refresh()
-            self.list_builds += 1
         return self.check()
 
     def check(self):

@@ -64,7 +64,9 @@ def test_solver_pressure_after_steps(integrator):
                                  muscl=False, cfl=0.25, integrator=integrator)
     solver = Solver(*JetImpact().build(args))
     solver.initialize()
-    code, msg = solver.advance(0.005)
+    while solver.time < 0.005:  # steps (advance() ends with the lists at the current positions,
+        solver.step(solver.time_step())  # which sets the stage states to the state)
+    code, msg = solver._verdict()
     assert code == 0, msg
     d = solver.particles.to_numpy()
     rho_mid = solver.dens.to_numpy()
