@@ -164,7 +164,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         predicted states are consistent; compiles every kernel outside the timed loop. The
         lists are built anew: the state may have been loaded since the last step."""
         self._advance_one(0.0, rebuild=True)
-        if self.skin > 0.0:  # the step without a rebuild, and the rebuild between steps, compiled now
+        if self.skin > 0.0:  # the stage without a rebuild (a refresh) compiled now too
             self._advance_one(0.0, rebuild=False)
         return self.check()
 
