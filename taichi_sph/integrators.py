@@ -109,8 +109,7 @@ class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook,
                 P.v[i] += dt * P.acc[i]
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
-                s._output_pressure(i)
-                s._guard_particle(i)
+                s._finish_particle(i)
         s._pack_reductions()
 
     def advance_one(self, dt, rebuild):
@@ -146,8 +145,7 @@ class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not
             if P.kind[i] == FLUID:
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
-                s._output_pressure(i)
-                s._guard_particle(i)
+                s._finish_particle(i)
         s._pack_reductions()
 
     def advance_one(self, dt, rebuild):
@@ -207,8 +205,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
                 P.rho[i] = P.rho[i] * (2.0 - eps) / (2.0 + eps)
                 P.x[i] = s._drifted(P.x[i], v_new, 0.5 * dt)  # x^h + dt/2 v^{n+1}
                 P.v[i] = v_new
-                s._output_pressure(i)
-                s._guard_particle(i)
+                s._finish_particle(i)
         s._pack_reductions()
 
     def advance_one(self, dt, rebuild):

@@ -218,6 +218,13 @@ class ParticleKernels(PairPhysics):
         ti.atomic_max(self.max_displacement2[None], self.pairs.displacement2(i))
 
     @ti.func
+    def _finish_particle(self, i):
+        """The end of a step (or a shift) for fluid particle i, once its state is written: the
+        pressure of that density, and the guard with its reductions."""
+        self._output_pressure(i)
+        self._guard_particle(i)
+
+    @ti.func
     def _pack_reductions(self):
         """(status, max |v|^2, max |a|^2, max p, max displacement^2) into `reduction`; a
         particle the last binning found outside the grid is LEFT_DOMAIN."""

@@ -118,6 +118,5 @@ class Shifting:
                 d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], S.h), S.cfg.dp)
                 P.x[i] = S._drifted(P.x[i], d, 1.0)
                 P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
-                S._output_pressure(i)
-                S._guard_particle(i)
+                S._finish_particle(i)
         S._pack_reductions()
