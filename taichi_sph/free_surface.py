@@ -127,22 +127,28 @@ class FreeSurface:
             acc.grad += (S.prm.mass[None] / S.particles.rho[j] * wendland_c2(r, S.h)) * self.grad_c[j]
 
     @ti.func
-    def detect_loops(self):
-        """Two gathers (top-level loops, so that shifting fuses them into its launch): div r,
-        grad C and grad rho of every fluid particle, then its class from its neighbours' div r
-        and its outward normal from their grad C."""
+    def concentration(self, i):
+        """div r, grad C and grad rho of particle i (one gather over its neighbours; the
+        defaults of a full support for a wall): the first gather, which a step with shifting on
+        runs inside its last pair loop (shifting.py)."""
+        S = self.s
+        zero = ti.Vector.zero(float, 2)
+        acc = self.Acc(div=BULK_DIVERGENCE, grad=zero, grad_close=zero, grad_rho=zero)
+        if S.particles.kind[i] == FLUID:
+            acc.div = 0.0
+            S.pairs.for_each_neighbour(i, self._concentration_task, acc)
+        self.div_r[i] = acc.div
+        self.grad_c[i] = acc.grad
+        self.grad_c_close[i] = acc.grad_close
+        self.grad_rho[i] = acc.grad_rho
+
+    @ti.func
+    def band_loops(self):
+        """The second gather (a top-level loop, once every particle has its div r and grad C):
+        each fluid particle's class from its neighbours' div r, and its outward normal from
+        their grad C."""
         S = self.s
         P = S.particles
-        for i in range(S.n):
-            zero = ti.Vector.zero(float, 2)
-            acc = self.Acc(div=BULK_DIVERGENCE, grad=zero, grad_close=zero, grad_rho=zero)
-            if P.kind[i] == FLUID:
-                acc.div = 0.0
-                S.pairs.for_each_neighbour(i, self._concentration_task, acc)
-            self.div_r[i] = acc.div
-            self.grad_c[i] = acc.grad
-            self.grad_c_close[i] = acc.grad_close
-            self.grad_rho[i] = acc.grad_rho
         for i in range(S.n):
             c = INTERIOR
             n_i = ti.Vector.zero(float, 2)
@@ -154,6 +160,14 @@ class FreeSurface:
                 n_i = outward_normal(band.grad)
             self.surface[i] = c
             self.normal[i] = n_i
+
+    @ti.func
+    def detect_loops(self):
+        """Both gathers, at the current positions (top-level loops, so that a kernel can fuse
+        them into its launch)."""
+        for i in range(self.s.n):
+            self.concentration(i)
+        self.band_loops()
 
     @ti.kernel
     def detect(self):

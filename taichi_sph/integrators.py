@@ -36,7 +36,8 @@ Two rate evaluations and two binnings a step: about twice the midpoint's cost (t
 the lists must be rebuilt (`rebuild`, solver.py: every step with no skin, else when a particle
 may have moved more than skin/2 since the last build); otherwise the lists of the last build
 serve, refreshed at the stage's positions (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions
-(particle_kernels.py) on the state it has just written.
+(particle_kernels.py) on the state it has just written. With shifting on, the last pair loop
+gathers the shift's detection sums too, and the last update shifts each particle (shifting.py).
 """
 import taichi as ti
 
@@ -69,6 +70,11 @@ class Integrator:
         if s.muscl:
             s._phase("gradients", s._velocity_gradients if velocity_only else s._gradients)
 
+    def _shift_speed2(self, dt):
+        """The max |v|^2 that sets the shift's Mach number: the guard's at the start of the step
+        (a zero-length step, as initialize() takes, shifts nothing)."""
+        return self.s._v_max2 if dt > 0.0 else 0.0
+
     def start(self, half_dt, rebuild, with_list):
         raise NotImplementedError
 
@@ -97,25 +103,27 @@ class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook,
         s._lists_for_stage(rebuild, with_list)
 
     @ti.kernel
-    def _rates_and_update(self, dt: float):
-        """Both rates in one pair loop, then the full step and the guard."""
+    def _rates_and_update(self, dt: float, speed2: float):
+        """Both rates in one pair loop, then the full step (and the shift), and the guard."""
         s = self.s
         P = s.particles
         s._reset_reductions()
-        s._rates_loop()
+        s._rates_loop(True)
+        s._shift_band_loops()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.v[i] += dt * P.acc[i]
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
+                s._shift_particle(i, speed2)
                 s._finish_particle(i)
         s._pack_reductions()
 
     def advance_one(self, dt, rebuild):
         self._stage(lambda rb, wl: self.start(0.5 * dt, rb, wl), rebuild)
         self._walls_and_gradients()
-        self.s._phase("rates", lambda: self._rates_and_update(dt))
+        self.s._phase("rates", lambda: self._rates_and_update(dt, self._shift_speed2(dt)))
 
 
 class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not one a class
@@ -135,16 +143,18 @@ class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not
                 P.v[i] = v_new
 
     @ti.kernel
-    def _continuity_and_finish(self, dt: float):
+    def _continuity_and_finish(self, dt: float, speed2: float):
         s = self.s
         P = s.particles
         s._reset_reductions()
         s._continuity_loop()
+        s._shift_band_loops()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
+                s._shift_particle(i, speed2)
                 s._finish_particle(i)
         s._pack_reductions()
 
@@ -154,7 +164,7 @@ class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not
         self._walls_and_gradients()
         s._phase("momentum", lambda: self._momentum_and_kick(dt))
         self._walls_and_gradients(velocity_only=True)  # walls mirror the corrected v^h
-        s._phase("continuity", lambda: self._continuity_and_finish(dt))
+        s._phase("continuity", lambda: self._continuity_and_finish(dt, self._shift_speed2(dt)))
 
 
 class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hook, not one a class
@@ -178,7 +188,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
     def _predictor(self, dt: float):
         s = self.s
         P = s.particles
-        s._rates_loop()
+        s._rates_loop(False)
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
@@ -192,11 +202,12 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
         self.s._lists_for_stage(rebuild, with_list)
 
     @ti.kernel
-    def _corrector(self, dt: float):
+    def _corrector(self, dt: float, speed2: float):
         s = self.s
         P = s.particles
         s._reset_reductions()
-        s._rates_loop()
+        s._rates_loop(True)
+        s._shift_band_loops()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
@@ -205,6 +216,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
                 P.rho[i] = P.rho[i] * (2.0 - eps) / (2.0 + eps)
                 P.x[i] = s._drifted(P.x[i], v_new, 0.5 * dt)  # x^h + dt/2 v^{n+1}
                 P.v[i] = v_new
+                s._shift_particle(i, speed2)
                 s._finish_particle(i)
         s._pack_reductions()
 
@@ -219,7 +231,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
         if rebuild_half or s.skin > 0.0:
             self._stage(self._rebin_half_step, rebuild_half)
         self._walls_and_gradients()
-        s._phase("rates", lambda: self._corrector(dt))
+        s._phase("rates", lambda: self._corrector(dt, self._shift_speed2(dt)))
 
 
 INTEGRATOR_CLASSES = {cls.name: cls for cls in (Midpoint, Verlet, Symplectic)}

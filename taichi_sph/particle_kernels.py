@@ -140,9 +140,10 @@ class ParticleKernels(PairPhysics):
             self.beta_stats[i] = ti.Vector([acc.lo, acc.hi, acc.total, ti.cast(acc.count, float)])
 
     @ti.func
-    def _rates_loop(self):
+    def _rates_loop(self, last: ti.template()):
         """a and drho/dt of every fluid particle from one fused pair loop (eqs. 3, 4), at the
-        stage states; with collect_beta, each pair's beta of the force goes to beta_stats."""
+        stage states; with collect_beta, each pair's beta of the force goes to beta_stats.
+        last: the step's last pair loop, which also gathers the shifting's detection sums."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
@@ -154,6 +155,28 @@ class ParticleKernels(PairPhysics):
                 self._store_beta_stats(i, acc)
             elif ti.static(self.collect_beta):
                 self.beta_stats[i] = ti.Vector([1e30, -1e30, 0.0, 0.0])
+            self._shift_sums(i, last)
+
+    # ------------------------------------------------------------ shifting, fused into the step
+    # With shifting on, the step's last pair loop also gathers each particle's detection sums
+    # (its neighbours are in cache), the same launch then runs the band gather and shifts each
+    # particle in its final update: no launch, list refresh or guard pass of its own
+    # (shifting.py). All compile-time: shifting off compiles none of it.
+    @ti.func
+    def _shift_sums(self, i, last: ti.template()):
+        if ti.static(last and self.shifting):
+            self.free_surface.concentration(i)
+
+    @ti.func
+    def _shift_band_loops(self):
+        if ti.static(self.shifting):
+            self.free_surface.band_loops()
+
+    @ti.func
+    def _shift_particle(self, i, speed2):
+        """Fluid particle i shifted at the end of the step (speed2: max |v|^2 at its start)."""
+        if ti.static(self.shifting):
+            self.shifter.apply(i, self.shifter.mach(speed2))
 
     @ti.func
     def _momentum_loop(self):
@@ -173,7 +196,8 @@ class ParticleKernels(PairPhysics):
 
     @ti.func
     def _continuity_loop(self):
-        """drho/dt of every particle (eq. 3) at the stage states, alone (verlet); 0 for walls."""
+        """drho/dt of every particle (eq. 3) at the stage states, alone (verlet); 0 for walls.
+        The step's last pair loop: it gathers the shifting's detection sums too."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
@@ -181,6 +205,7 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == FLUID:
                 self.pairs.for_each_neighbour(i, self._continuity_task, d)
             P.drho[i] = d * self.dens[i]
+            self._shift_sums(i, True)
 
     # ------------------------------------------------------------ guard
     # The guard and the time step's reductions run inside the last loop of every step (and

@@ -51,16 +51,25 @@ class Particles:
         if x.shape != (self.n, 2):
             raise ValueError(f"expected {self.n} positions, got {x.shape}")
         dtype = np.float32 if self.rho.dtype == ti.f32 else np.float64
-        self.x.from_numpy(x.astype(dtype))
-        self.v.from_numpy(np.asarray(v, dtype=dtype))
-        self.rho.from_numpy(np.asarray(rho, dtype=dtype))
-        self.kind.from_numpy(np.asarray(kind, dtype=np.int32))
-        self.pid.from_numpy(np.arange(self.n, dtype=np.int32))
-        self.p.fill(0.0)
-        self.drho.fill(0.0)
-        self.acc.fill(0.0)
-        self.v_mid.copy_from(self.v)
-        self.rho_mid.copy_from(self.rho)
+        self._load(np.ascontiguousarray(x, dtype=dtype), np.ascontiguousarray(v, dtype=dtype),
+                   np.ascontiguousarray(rho, dtype=dtype), np.ascontiguousarray(kind, dtype=np.int32))
+
+    @ti.kernel
+    def _load(self, x: ti.types.ndarray(ndim=2), v: ti.types.ndarray(ndim=2), rho: ti.types.ndarray(ndim=1),
+              kind: ti.types.ndarray(ndim=1)):
+        """The whole state in one launch (one kernel to compile, where from_numpy, fill and
+        copy_from compiled one each: a tenth of a warm start-up)."""
+        for i in range(self.n):
+            self.x[i] = ti.Vector([x[i, 0], x[i, 1]])
+            self.v[i] = ti.Vector([v[i, 0], v[i, 1]])
+            self.rho[i] = rho[i]
+            self.kind[i] = kind[i]
+            self.pid[i] = i
+            self.p[i] = 0.0
+            self.drho[i] = 0.0
+            self.acc[i] = ti.Vector([0.0, 0.0])
+            self.v_mid[i] = self.v[i]
+            self.rho_mid[i] = self.rho[i]
 
     def to_numpy(self):
         """Host copy for output (never called inside the time loop except for output)."""

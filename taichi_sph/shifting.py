@@ -94,29 +94,43 @@ class Shifting:
         self.surface = surface
 
     def shift(self, speed2=None):
-        """Shifts the fluid particles; speed2: the max |v|^2 over the fluid that sets the Mach
-        number, the guard's at the start of the step (default: its last, Solver.check)."""
+        """The shift alone, on the current state (detection at the current positions; the lists
+        must hold them): the operator a step applies, for relaxing a particle set or testing.
+        speed2: the max |v|^2 over the fluid that sets the Mach number (default: the guard's
+        last, Solver.check)."""
         self._shift(self.s._v_max2 if speed2 is None else speed2)
 
-    @ti.kernel
-    def _shift(self, speed2: float):
-        """Detection (two gathers with the current positions), then each fluid particle's shift
-        from its own fields only, applied in the same loop (no particle reads another's new x),
-        which also guards the shifted state."""
+    @ti.func
+    def mach(self, speed2):
+        """Ma = max|v| / c0 from the max |v|^2 at the start of the step."""
+        return ti.sqrt(speed2) * self.s.prm.inv_c0[None]
+
+    @ti.func
+    def apply(self, i, mach):
+        """Fluid particle i shifted from its own detection fields only (no particle reads
+        another's new x), its density corrected to the new position."""
         S = self.s
         P = S.particles
         F = self.surface
-        F.detect_loops()
         R = S.prm
-        mach = ti.sqrt(speed2) / R.c0[None]
+        d = shift_of(F.grad_c[i], mach, R.cfl[None], S.h)
+        if F.surface[i] != INTERIOR:
+            d = without_outward_part(d, F.normal[i])
+        d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], S.h), S.cfg.dp)
+        P.x[i] = S._drifted(P.x[i], d, 1.0)
+        P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
+
+    @ti.kernel
+    def _shift(self, speed2: float):
+        """Detection (two gathers with the current positions), then the shift, which also guards
+        the shifted state."""
+        S = self.s
+        P = S.particles
+        self.surface.detect_loops()
+        mach = self.mach(speed2)
         S._reset_reductions()
         for i in range(S.n):
             if P.kind[i] == FLUID:
-                d = shift_of(F.grad_c[i], mach, R.cfl[None], S.h)
-                if F.surface[i] != INTERIOR:
-                    d = without_outward_part(d, F.normal[i])
-                d = capped(d + shift_of(F.grad_c_close[i], mach, R.cfl[None], S.h), S.cfg.dp)
-                P.x[i] = S._drifted(P.x[i], d, 1.0)
-                P.rho[i] += d.dot(F.grad_rho[i])  # the density at the new position (Taylor)
+                self.apply(i, mach)
                 S._finish_particle(i)
         S._pack_reductions()

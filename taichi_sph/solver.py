@@ -42,9 +42,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.integrator = integrators.make(cfg.integrator, self)
         # free-surface detection: at snapshots, and every step for the shifting (None: off)
         self.free_surface = FreeSurface(self)
-        self.shifter = None
-        if cfg.shifting != "none":
-            self.shifter = Shifting(self, self.free_surface)
+        self.shifting = cfg.shifting != "none"  # compile-time: the step's last launch shifts
+        self.shifter = Shifting(self, self.free_surface) if self.shifting else None
         support = SUPPORT_FACTOR * cfg.h
         self.skin = cfg.neighbour_skin * cfg.dp  # [m]; 0: lists rebuilt every step
         if cfg.periodic_x:  # the minimum image holds a pair once while support + skin <= length/2
@@ -90,7 +89,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         # when `timed`); verlet: momentum = forces + kick, continuity = density rates + closing
         # half steps; midpoint, symplectic: rates = fused loop + update (symplectic: two a step)
         self.phase_seconds = {"binning": 0.0, "neighbour list": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
-                              "continuity": 0.0, "rates": 0.0, "shifting": 0.0, "guard": 0.0}
+                              "continuity": 0.0, "rates": 0.0, "guard": 0.0}
         self.timed = False  # when True, phases are synchronised and timed (benchmarks)
 
     # ================================================================ driver
@@ -145,13 +144,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
 
     # ---------------------------------------------------------------- steps
     def _advance_one(self, dt, rebuild=None):
-        v_max2_start = self._v_max2
+        # (with shifting on, the step's own last launch shifts the particles: integrators.py)
         self.integrator.advance_one(dt, self._list_needs_rebuild(dt) if rebuild is None else rebuild)
         self._read_reductions()
-        if self.shifter is not None and dt > 0.0:  # a position change after the step
-            self.ensure_lists_current()
-            self._phase("shifting", lambda: self.shifter.shift(v_max2_start))
-            self._read_reductions()
 
     def _read_reductions(self):
         """The guard's status and the reductions of the last guarded state: one field read."""
@@ -166,7 +161,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self._advance_one(0.0, rebuild=True)
         if self.skin > 0.0:  # the stage without a rebuild (a refresh) compiled now too
             self._advance_one(0.0, rebuild=False)
-        return self.check()
+        # the zero-length step's last loop has guarded this very state: no separate guard
+        # kernel to compile (check() remains for states loaded or set from outside)
+        return self._verdict()
 
     def check(self):
         """Runs the guard on the current state; returns (code, message or None)."""
