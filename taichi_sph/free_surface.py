@@ -18,10 +18,11 @@ bracket is their anti-clustering term, after Monaghan's tensile correction: it g
 pair closer than dp, so that a clumped pair is pushed apart harder. It points towards more
 particles: into the fluid near the surface, -grad C/|grad C| is the outward normal.
 
-FreeSurface walks the step's neighbour list with the CURRENT positions (the list covers the
-whole support; the step's drift is tiny against it) and gathers in the list's order: no
-atomics, bitwise repeatable. detect() runs at snapshots (`surface`, `div_r` are written to
-particles.h5 as free_surface and position_divergence) and, with shifting on, every step.
+FreeSurface gathers over the solver's neighbour list in the list's order: no atomics, bitwise
+repeatable. detect() runs at snapshots, on lists made current at the current positions
+(`surface`, `div_r` are written to particles.h5 as free_surface and position_divergence); with
+shifting on, every step runs `concentration` inside its last pair loop and `band_loops` after
+it, at the stage's positions (shifting.py).
 """
 import numpy as np
 import taichi as ti
@@ -96,7 +97,8 @@ class FreeSurface:
 
     @ti.func
     def _density(self, j):
-        """rho^{n+1} of a fluid particle; a wall's extrapolated density (its rho stays rho0)."""
+        """The fluid's written density (after a step rho^{n+1}; inside a step's last pair loop
+        still rho^n); a wall's extrapolated density (its rho stays rho0)."""
         S = self.s
         rho = S.particles.rho[j]
         if S.particles.kind[j] != FLUID:
@@ -136,7 +138,7 @@ class FreeSurface:
         acc = self.Acc(div=BULK_DIVERGENCE, grad=zero, grad_close=zero, grad_rho=zero)
         if S.particles.kind[i] == FLUID:
             acc.div = 0.0
-            S.pairs.for_each_neighbour(i, self._concentration_task, acc)
+            S.pairs.for_each_listed(i, self._concentration_task, acc)  # every term carries W or grad W
         self.div_r[i] = acc.div
         self.grad_c[i] = acc.grad
         self.grad_c_close[i] = acc.grad_close

@@ -1,4 +1,4 @@
-"""Per-particle neighbour lists, built once a step from the cell grid.
+"""Per-particle neighbour lists, built from the cell grid (every step without a skin).
 
 The cell grid hands every pair loop about twice as many candidates as neighbours, and its
 distance test is a branch the processor cannot predict. A list built by one traversal right
@@ -19,11 +19,19 @@ support + skin at its build and records every particle's position then (`x_built
 no particle has moved more than skin/2 since, every pair closer than the support is among them
 (two particles approach by at most skin), so the solver rebuilds it (with the binning and the
 permutation by cell) only when the displacement it measures each step says so (solver.py).
-Each step, `refresh` moves the candidates within the support at the stage's positions to the
-front of each particle's slots (`inner` of them), so the pair loops run over exactly the
-neighbours, branch-free, as before: the distance test is paid once a step, not once a loop,
-and the skin's candidates cost no pair physics. Skin 0: a list of the support alone, built
-every step (the scheme as it was, to the last bit).
+
+Two traversals:
+  for_each_listed     every listed candidate, the skin's included, with no distance test: for
+                      the physics tasks, every term of which carries W or grad W, both exactly
+                      0 beyond the support (kernel.py), so a candidate out of reach adds +0.
+                      Branch-free, and the lists need nothing between their builds.
+  for_each_neighbour  exactly the pairs within the support (a distance test a candidate): for
+                      tasks that count pairs or take a minimum over them (free-surface band,
+                      diagnostics, beta statistics, tests).
+(The lists were first kept exact instead: each step moved the candidates within the support to
+the front of each particle's slots. That pass's mispredicted branches cost as much as the rates
+loop, and the pair loops over all candidates measured 1.5-1.9 times faster a step than that.)
+Skin 0: a list of the support alone, built every step (the scheme as it was, to the last bit).
 """
 import math
 
@@ -51,7 +59,6 @@ class NeighbourList:
         self.capacity = int(capacity)
         self.neighbours = ti.field(ti.i32, self.n * self.capacity)  # particle i: [i K, i K + K)
         self.count = ti.field(ti.i32, self.n)   # candidates (within support + skin at the build)
-        self.inner = ti.field(ti.i32, self.n)   # of which the first `inner` are within the support now
         self.x_built = ti.Vector.field(2, float, self.n)  # positions at the last build
         self.max_count = ti.field(ti.i32, ())
         self.overflowing = ti.field(ti.i32, ())
@@ -74,56 +81,44 @@ class NeighbourList:
             self.grid.for_each_candidate(i, self._record, slot)
             self.count[i] = slot
             self.x_built[i] = self.grid.x[i]
-            self.inner[i] = slot
-            if ti.static(self.skin > 0.0):
-                self._partition(i)
-
-    @ti.func
-    def _partition(self, i):
-        """Moves the candidates within the support to the front, in their order (a Lomuto pass:
-        one distance test a candidate), and sets inner[i] to their number."""
-        c = self.count[i]
-        if c <= self.capacity:
-            xi = self.grid.x[i]
-            base = i * self.capacity
-            support2 = self.grid.support * self.grid.support
-            w = 0
-            for k in range(c):
-                j = self.neighbours[base + k]
-                r_ij = self.grid.separation(xi, j)
-                if r_ij.dot(r_ij) < support2:
-                    if k != w:  # (most are in place already: no store)
-                        self.neighbours[base + k] = self.neighbours[base + w]
-                        self.neighbours[base + w] = j
-                    w += 1
-            self.inner[i] = w
-
-    @ti.func
-    def refresh_loops(self):
-        """The candidates within the support at the current positions, first (a top-level loop:
-        each step's first launch fuses it; the lists must still hold every pair, solver.py)."""
-        ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
-            self._partition(i)
-
 
     @ti.kernel
     def build(self):
         self.build_loops()
 
     @ti.func
-    def for_each_neighbour(self, i, task: ti.template(), acc: ti.template()):
-        """Calls task(i, j, r_ij, r, acc) for the neighbours listed by the last build(), as
-        CellGrid.for_each_neighbour does (the positions must not have moved since)."""
+    def for_each_listed(self, i, task: ti.template(), acc: ti.template()):
+        """Calls task(i, j, r_ij, r, acc) for every candidate listed by the last build(), those
+        up to the skin beyond the support included, with r_ij at the current positions: only
+        for tasks whose every term vanishes beyond the support (module docstring)."""
         c = self.count[i]
         if c <= self.capacity:
             xi = self.grid.x[i]
             base = i * self.capacity
-            for k in range(self.inner[i]):  # those within the support at the last refresh
+            for k in range(c):
                 j = self.neighbours[base + k]
                 r_ij = self.grid.separation(xi, j)
                 task(i, j, r_ij, ti.sqrt(r_ij.dot(r_ij)), acc)
         else:  # more neighbours than slots: the grid finds them all
+            self.grid.for_each_neighbour(i, task, acc)
+
+    @ti.func
+    def for_each_neighbour(self, i, task: ti.template(), acc: ti.template()):
+        """Calls task(i, j, r_ij, r, acc) for the listed pairs closer than the support at the
+        current positions, as CellGrid.for_each_neighbour does (the lists must hold them: no
+        particle moved more than skin/2 since the build)."""
+        c = self.count[i]
+        if c <= self.capacity:
+            xi = self.grid.x[i]
+            base = i * self.capacity
+            support2 = self.grid.support * self.grid.support
+            for k in range(c):
+                j = self.neighbours[base + k]
+                r_ij = self.grid.separation(xi, j)
+                r2 = r_ij.dot(r_ij)
+                if r2 < support2:
+                    task(i, j, r_ij, ti.sqrt(r2), acc)
+        else:
             self.grid.for_each_neighbour(i, task, acc)
 
     @ti.func

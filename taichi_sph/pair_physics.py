@@ -71,12 +71,15 @@ class PairPhysics:
         return acc
 
     @ti.func
-    def _record_beta(self, acc: ti.template(), beta):
+    def _record_beta(self, acc: ti.template(), beta, r):
+        """The pair's beta into the statistics, for a pair within the support only (the force
+        loops also see the lists' candidates up to the skin beyond it, which add nothing else)."""
         if ti.static(self.collect_beta):
-            acc.lo = ti.min(acc.lo, beta)
-            acc.hi = ti.max(acc.hi, beta)
-            acc.total += beta
-            acc.count += 1
+            if r < self.support:
+                acc.lo = ti.min(acc.lo, beta)
+                acc.hi = ti.max(acc.hi, beta)
+                acc.total += beta
+                acc.count += 1
 
     @ti.func
     def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -84,7 +87,7 @@ class PairPhysics:
         grad_w = kernel_gradient_factor(r, self.h) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
         acc.a += a
-        self._record_beta(acc, beta)
+        self._record_beta(acc, beta, r)
 
     @ti.func
     def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -101,7 +104,7 @@ class PairPhysics:
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j)
         acc.a += a
         acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
-        self._record_beta(acc, beta)
+        self._record_beta(acc, beta, r)
 
     @ti.func
     def _gradient_task(self, i, j, r_ij, r, acc: ti.template()):

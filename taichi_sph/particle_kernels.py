@@ -71,12 +71,10 @@ class ParticleKernels(PairPhysics):
 
     @ti.func
     def _lists_for_stage(self, rebuild: ti.template(), with_list: ti.template()):
-        """The lists at a stage's positions: rebuilt (binning included), or, with a skin,
-        refreshed (the candidates within the support first)."""
+        """The lists for a stage's positions: rebuilt (binning included), or, with a skin, those
+        of the last build, which still hold every pair (the solver's rebuild test)."""
         if ti.static(rebuild):
             self._rebuild_loops(with_list)
-        elif ti.static(self.skin > 0.0):
-            self.pairs.refresh_loops()
 
 
     @ti.func
@@ -93,7 +91,7 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             if P.kind[i] == WALL:
                 acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
-                self.pairs.for_each_neighbour(i, self._wall_task, acc)
+                self.pairs.for_each_listed(i, self._wall_task, acc)
                 p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.prm.g[None], ti.Vector.zero(float, 2))
                 P.p[i] = p_w
                 self.dens[i] = boundary.wall_density(p_w, self.prm.rho0[None], self.prm.c0[None])
@@ -114,7 +112,7 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == FLUID:
                 acc = self.GradAcc(moment=ti.Matrix.zero(float, 2, 2), grad_p=ti.Vector.zero(float, 2),
                                    grad_v=ti.Matrix.zero(float, 2, 2))
-                self.pairs.for_each_neighbour(i, self._gradient_task, acc)
+                self.pairs.for_each_listed(i, self._gradient_task, acc)
                 corr = ti.Matrix.identity(float, 2)
                 # near a free surface the moment matrix degenerates: keep the plain gradient
                 if acc.moment.determinant() > 0.1:
@@ -130,7 +128,7 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 g = ti.Matrix.zero(float, 2, 2)
-                self.pairs.for_each_neighbour(i, self._velocity_gradient_task, g)
+                self.pairs.for_each_listed(i, self._velocity_gradient_task, g)
                 P.grad_v[i] = g @ P.correction[i]
 
     # ------------------------------------------------------------ rates (pair loops)
@@ -149,7 +147,7 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 acc = self._zero_rate_acc()
-                self.pairs.for_each_neighbour(i, self._fused_task, acc)
+                self.pairs.for_each_listed(i, self._fused_task, acc)
                 P.acc[i] = acc.a / self.dens[i] + self.prm.g[None]
                 P.drho[i] = acc.d * self.dens[i]
                 self._store_beta_stats(i, acc)
@@ -160,7 +158,7 @@ class ParticleKernels(PairPhysics):
     # ------------------------------------------------------------ shifting, fused into the step
     # With shifting on, the step's last pair loop also gathers each particle's detection sums
     # (its neighbours are in cache), the same launch then runs the band gather and shifts each
-    # particle in its final update: no launch, list refresh or guard pass of its own
+    # particle in its final update: no launch, list pass or guard pass of its own
     # (shifting.py). All compile-time: shifting off compiles none of it.
     @ti.func
     def _shift_sums(self, i, last: ti.template()):
@@ -186,7 +184,7 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             if P.kind[i] == FLUID:
                 acc = self._zero_momentum_acc()
-                self.pairs.for_each_neighbour(i, self._momentum_task, acc)
+                self.pairs.for_each_listed(i, self._momentum_task, acc)
                 P.acc[i] = acc.a / self.dens[i] + self.prm.g[None]
                 self._store_beta_stats(i, acc)
             else:
@@ -203,7 +201,7 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             d = 0.0
             if P.kind[i] == FLUID:
-                self.pairs.for_each_neighbour(i, self._continuity_task, d)
+                self.pairs.for_each_listed(i, self._continuity_task, d)
             P.drho[i] = d * self.dens[i]
             self._shift_sums(i, True)
 

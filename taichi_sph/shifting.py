@@ -44,8 +44,14 @@ speed) was tried first and is not enough here: jets U = 5, c0 = 20, beta new, t 
 jets' centre, where the fluid stagnates (|v| 0.1-0.5 m/s) and that coefficient vanishes. The
 delta+ coefficient scales with the flow's Mach number instead, the same everywhere. The
 transport velocity of Adami et al. (2013, SPHinXsys, PySPH) changes the momentum equation
-itself, which the paper's scheme must not see. Cost: two gathers over the step's neighbour list
-and the update, one launch (tools/bench.py --shifting none delta-plus).
+itself, which the paper's scheme must not see.
+
+In a step (integrators.py, particle_kernels.py) the shift is fused into the step's last launch:
+the last pair loop gathers each particle's detection sums (FreeSurface.concentration) at the
+stage's positions x^h, a second gather classifies (FreeSurface.band_loops), and the final update
+applies `apply` after the drift to x^{n+1}. The former separate launch after the step (the lists
+made current first, then both gathers at x^{n+1}) cost 1.9-2.0 times a first-order step
+(tools/bench.py --shifting none delta-plus). `shift()` is that operator alone, on the current state.
 """
 import taichi as ti
 

@@ -45,6 +45,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.shifting = cfg.shifting != "none"  # compile-time: the step's last launch shifts
         self.shifter = Shifting(self, self.free_surface) if self.shifting else None
         support = SUPPORT_FACTOR * cfg.h
+        self.support = support  # compile-time (pair_physics: the beta statistics' pairs)
         self.skin = cfg.neighbour_skin * cfg.dp  # [m]; 0: lists rebuilt every step
         if cfg.periodic_x:  # the minimum image holds a pair once while support + skin <= length/2
             self.skin = min(self.skin, max(0.0, 0.5 * (cfg.domain_hi[0] - cfg.domain_lo[0]) - support))
@@ -128,19 +129,17 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         return rebuilt_at_start and 0.5 * dt * math.sqrt(max(self._v_max2, 0.0)) > 0.499 * self.skin
 
     def ensure_lists_current(self):
-        """The lists at the current positions, for a loop that reads them there (free surface,
-        shifting, diagnostics): rebuilt (binning and permutation included) if a particle has
-        moved more than skin/2 since their build, else refreshed. With no skin the lists of the
-        step's stage serve as before (they miss only what the step's second half-drift moved
-        across the support)."""
-        if self.skin > 0.0 and self.list_builds > 0:
-            # the step's own first stage with no drift (the kernels are compiled already): it
-            # sets the stage states to the state and p to its EOS, as a step's end leaves them
-            rebuild = self._displacement2 > (0.499 * self.skin) ** 2
-            self._phase("binning", lambda: self.integrator.start(0.0, rebuild, rebuild))
-            if rebuild:
-                self.list_builds += 1
-                self._displacement2 = 0.0
+        """Lists that hold every pair at the current positions, for a loop that reads them there
+        (free surface, diagnostics at a snapshot): rebuilt (binning and permutation included)
+        if a particle has moved more than skin/2 since their build. With no skin the lists of
+        the step's stage serve as before (they miss only what the step's second half-drift
+        moved across the support)."""
+        if self.skin > 0.0 and self.list_builds > 0 and self._displacement2 > (0.499 * self.skin) ** 2:
+            # the step's own first stage with no drift (the kernel is compiled already): it
+            # also sets the stage states to the state and p to its EOS, as a step's end leaves them
+            self._phase("binning", lambda: self.integrator.start(0.0, True, True))
+            self.list_builds += 1
+            self._displacement2 = 0.0
 
     # ---------------------------------------------------------------- steps
     def _advance_one(self, dt, rebuild=None):
@@ -159,7 +158,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         predicted states are consistent; compiles every kernel outside the timed loop. The
         lists are built anew: the state may have been loaded since the last step."""
         self._advance_one(0.0, rebuild=True)
-        if self.skin > 0.0:  # the stage without a rebuild (a refresh) compiled now too
+        if self.skin > 0.0:  # the stage without a rebuild compiled now too
             self._advance_one(0.0, rebuild=False)
         # the zero-length step's last loop has guarded this very state: no separate guard
         # kernel to compile (check() remains for states loaded or set from outside)

@@ -203,6 +203,35 @@ def test_clumped_pair_on_the_surface_moves_apart_and_stays_in():
     assert p[top, 1] - x[top, 1] < 0.5 * DP and np.max(p[:n * n, 1]) < x[top, 1] + 0.5 * DP
 
 
+def test_a_step_shifts_as_the_shift_alone_would():
+    """The step fuses the shift into its own last launch (detection sums in its last pair loop,
+    at the stage positions x^h). A disordered free block translating uniformly at rho0 feels no
+    force, so one step moves it by dt v and the shift of its geometry, which translation does
+    not change: the step's positions equal the standalone shift's applied to the block moved by
+    dt v, to round-off, for all three integrators."""
+    rng = np.random.default_rng(11)
+    x0 = block(14, 10)
+    x = x0 + rng.uniform(-0.25, 0.25, x0.shape) * DP
+    v = np.array([1.5, -0.5])
+    for integrator in ("midpoint", "verlet", "symplectic"):
+        from taichi_sph.solver import Solver
+        n = len(x)
+        cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.3, -0.3), domain_hi=(0.6, 0.6),
+                           shifting="delta-plus", integrator=integrator)
+        s = Solver(cfg, x, np.tile(v, (n, 1)), np.full(n, RHO0), np.full(n, FLUID))
+        s.initialize()
+        dt = s.time_step()
+        s.step(dt)
+        stepped = by_id(s, s.particles.x)
+        alone = solver_over(x + dt * v, v)
+        alone.shifter.shift(float(v @ v))
+        shifted = by_id(alone, alone.particles.x)
+        moved = np.linalg.norm(shifted - (x + dt * v), axis=1)
+        assert np.max(moved) > 1e-3 * DP  # the block is disordered: the shift is not nil
+        assert np.max(np.abs(stepped - shifted)) < 1e-9 * DP, integrator
+        assert np.array_equal(by_id(s, s.particles.v), np.tile(v, (n, 1)))
+
+
 def test_momentum_and_mass_unchanged_and_run_repeatable():
     """A free disordered blob in motion, stepped with shifting on: the total momentum stays its
     initial value to round-off (a Taylor-corrected velocity would change it), and two runs agree

@@ -90,9 +90,9 @@ def test_no_pair_inside_the_support_is_missed_under_fast_motion(integrator):
     for name in kernels:  # check right before each pair loop of the step, at its positions
         original = getattr(s.integrator, name)
 
-        def wrapped(dt, _original=original):
+        def wrapped(*args, _original=original):
             check_stage()
-            return _original(dt)
+            return _original(*args)
         setattr(s.integrator, name, wrapped)
     code, msg = s.initialize()
     assert code == 0, msg
