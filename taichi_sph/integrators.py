@@ -36,7 +36,8 @@ Two rate evaluations and two binnings a step: about twice the midpoint's cost (t
 the lists must be rebuilt (`rebuild`, solver.py: every step with no skin, else when a particle
 may have moved more than skin/2 since the last build); otherwise the lists of the last build
 serve: they still hold every pair, and the pair loops run over all their candidates, each
-term zero beyond the support (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions
+term zero beyond the support, or (MUSCL) over those within the support, refreshed at the
+stage's positions (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions
 (particle_kernels.py) on the state it has just written. With shifting on, the last pair loop
 gathers the shift's detection sums too, and the last update shifts each particle (shifting.py).
 """
@@ -226,9 +227,11 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
         self._stage(lambda rb, wl: self.start(0.0, rb, wl), rebuild)
         self._walls_and_gradients()
         s._phase("rates", lambda: self._predictor(dt))
-        # the corrector's stage x^h = x^n + dt/2 v^n: lists built at x^n may need a rebuild
-        if s._half_step_needs_rebuild(dt, rebuild):
-            self._stage(self._rebin_half_step, True)
+        # the corrector's stage x^h = x^n + dt/2 v^n: lists built at x^n may need a rebuild,
+        # refreshed lists a refresh at least
+        rebuild_half = s._half_step_needs_rebuild(dt, rebuild)
+        if rebuild_half or s.pairs.refreshed:
+            self._stage(self._rebin_half_step, rebuild_half)
         self._walls_and_gradients()
         s._phase("rates", lambda: self._corrector(dt, self._shift_speed2(dt)))
 

@@ -21,16 +21,23 @@ no particle has moved more than skin/2 since, every pair closer than the support
 permutation by cell) only when the displacement it measures each step says so (solver.py).
 
 Two traversals:
-  for_each_listed     every listed candidate, the skin's included, with no distance test: for
-                      the physics tasks, every term of which carries W or grad W, both exactly
-                      0 beyond the support (kernel.py), so a candidate out of reach adds +0.
-                      Branch-free, and the lists need nothing between their builds.
+  for_each_listed     the pairs the physics tasks run over, every term of which carries W or
+                      grad W, both exactly 0 beyond the support (kernel.py), with no distance test
+                      (branch-free): by default every listed candidate, those up to the skin
+                      beyond the support included (a candidate out of reach adds +0), so the lists
+                      need nothing between their builds; with `refreshed` lists (the solver's
+                      choice for MUSCL), only the candidates within the support at the stage's
+                      positions, which `refresh_loops` moves to the front of each particle's slots
+                      (`inner` of them) at every stage.
   for_each_neighbour  exactly the pairs within the support (a distance test a candidate): for
                       tasks that count pairs or take a minimum over them (free-surface band,
-                      diagnostics, beta statistics, tests).
-(The lists were first kept exact instead: each step moved the candidates within the support to
-the front of each particle's slots. That pass's mispredicted branches cost as much as the rates
-loop, and the pair loops over all candidates measured 1.5-1.9 times faster a step than that.)
+                      diagnostics, tests).
+Why both (tools/bench.py; kernels' minimum times, f64): the refresh's distance test mispredicts
+and its pass cost as much as a first-order rates loop (Poiseuille dp 0.01: 1.6 against 1.25 ms),
+while a candidate beyond the support costs a whole pair task for nothing. First order, all the
+candidates measured faster a step (Poiseuille dp 0.01, one thread: 1.8 against 2.7 ms) or as fast
+(jets, 13k and 53k); with MUSCL, whose pair tasks (the reconstruction, the gradients' loop) cost
+about twice as much, the refreshed lists measured 9-15 % faster on the jets.
 Skin 0: a list of the support alone, built every step (the scheme as it was, to the last bit).
 """
 import math
@@ -47,18 +54,23 @@ def default_capacity(radius, dp, margin=1.25):
 
 @ti.data_oriented
 class NeighbourList:
-    def __init__(self, grid, capacity, serial=False):
+    def __init__(self, grid, capacity, serial=False, refreshed=False):
         """grid: the CellGrid it is built from (its skin is the list's); serial: the build loop
-        runs on one thread (small particle counts, loop_policy.py)."""
+        runs on one thread (small particle counts, loop_policy.py); refreshed: the physics
+        loops run over the candidates within the support only, refreshed at every stage
+        (module docstring; no difference without a skin)."""
         if capacity < 1:
             raise ValueError("neighbour list: capacity must be at least 1")
         self.grid = grid
         self.n = grid.n
         self.skin = grid.skin
         self.serial = bool(serial)
+        self.refreshed = bool(refreshed) and self.skin > 0.0
         self.capacity = int(capacity)
         self.neighbours = ti.field(ti.i32, self.n * self.capacity)  # particle i: [i K, i K + K)
         self.count = ti.field(ti.i32, self.n)   # candidates (within support + skin at the build)
+        # refreshed lists: of which the first `inner` are within the support at the last refresh
+        self.inner = ti.field(ti.i32, self.n) if self.refreshed else self.count
         self.x_built = ti.Vector.field(2, float, self.n)  # positions at the last build
         self.max_count = ti.field(ti.i32, ())
         self.overflowing = ti.field(ti.i32, ())
@@ -81,6 +93,38 @@ class NeighbourList:
             self.grid.for_each_candidate(i, self._record, slot)
             self.count[i] = slot
             self.x_built[i] = self.grid.x[i]
+            if ti.static(self.refreshed):
+                self._partition(i)
+
+    @ti.func
+    def _partition(self, i):
+        """Moves the candidates within the support to the front, in their order (a Lomuto pass:
+        one distance test a candidate), and sets inner[i] to their number."""
+        c = self.count[i]
+        self.inner[i] = c
+        if c <= self.capacity:
+            xi = self.grid.x[i]
+            base = i * self.capacity
+            support2 = self.grid.support * self.grid.support
+            w = 0
+            for k in range(c):
+                j = self.neighbours[base + k]
+                r_ij = self.grid.separation(xi, j)
+                if r_ij.dot(r_ij) < support2:
+                    if k != w:  # (most are in place already: no store)
+                        self.neighbours[base + k] = self.neighbours[base + w]
+                        self.neighbours[base + w] = j
+                    w += 1
+            self.inner[i] = w
+
+    @ti.func
+    def refresh_loops(self):
+        """Refreshed lists: the candidates within the support at the current positions, first
+        (a top-level loop: a stage's first launch fuses it); nothing otherwise."""
+        if ti.static(self.refreshed):
+            ti.loop_config(serialize=self.serial)
+            for i in range(self.n):
+                self._partition(i)
 
     @ti.kernel
     def build(self):
@@ -88,14 +132,15 @@ class NeighbourList:
 
     @ti.func
     def for_each_listed(self, i, task: ti.template(), acc: ti.template()):
-        """Calls task(i, j, r_ij, r, acc) for every candidate listed by the last build(), those
-        up to the skin beyond the support included, with r_ij at the current positions: only
-        for tasks whose every term vanishes beyond the support (module docstring)."""
+        """Calls task(i, j, r_ij, r, acc), r_ij at the current positions, for every candidate
+        listed by the last build(), those up to the skin beyond the support included, or, with
+        refreshed lists, those within the support at the last refresh: only for tasks whose
+        every term vanishes beyond the support (module docstring)."""
         c = self.count[i]
         if c <= self.capacity:
             xi = self.grid.x[i]
             base = i * self.capacity
-            for k in range(c):
+            for k in range(self.inner[i]):
                 j = self.neighbours[base + k]
                 r_ij = self.grid.separation(xi, j)
                 task(i, j, r_ij, ti.sqrt(r_ij.dot(r_ij)), acc)

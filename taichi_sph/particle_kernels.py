@@ -72,9 +72,12 @@ class ParticleKernels(PairPhysics):
     @ti.func
     def _lists_for_stage(self, rebuild: ti.template(), with_list: ti.template()):
         """The lists for a stage's positions: rebuilt (binning included), or, with a skin, those
-        of the last build, which still hold every pair (the solver's rebuild test)."""
+        of the last build, which still hold every pair (the solver's rebuild test), refreshed
+        if they are refreshed lists (neighbour_list.py)."""
         if ti.static(rebuild):
             self._rebuild_loops(with_list)
+        else:
+            self.pairs.refresh_loops()
 
 
     @ti.func

@@ -56,8 +56,10 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
                              periodic_x=cfg.periodic_x, reach=reach, skin=self.skin, serial=self.serial_cheap)
         # every pair loop runs over this list, rebuilt with the binning when the particles have
         # moved enough (_list_needs_rebuild)
+        # MUSCL's pair tasks are heavy enough that the lists are refreshed at every stage to
+        # the candidates within the support (neighbour_list.py: measured faster on the jets)
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
-                                   serial=self.serial_pairs)
+                                   serial=self.serial_pairs, refreshed=cfg.muscl)
         self.list_builds = 0
         # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
         self.prm = RunParameters(cfg)
@@ -131,15 +133,19 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
     def ensure_lists_current(self):
         """Lists that hold every pair at the current positions, for a loop that reads them there
         (free surface, diagnostics at a snapshot): rebuilt (binning and permutation included)
-        if a particle has moved more than skin/2 since their build. With no skin the lists of
+        if a particle has moved more than skin/2 since their build, else refreshed if they are
+        refreshed lists. With no skin the lists of
         the step's stage serve as before (they miss only what the step's second half-drift
         moved across the support)."""
-        if self.skin > 0.0 and self.list_builds > 0 and self._displacement2 > (0.499 * self.skin) ** 2:
-            # the step's own first stage with no drift (the kernel is compiled already): it
-            # also sets the stage states to the state and p to its EOS, as a step's end leaves them
-            self._phase("binning", lambda: self.integrator.start(0.0, True, True))
-            self.list_builds += 1
-            self._displacement2 = 0.0
+        if self.skin > 0.0 and self.list_builds > 0:
+            rebuild = self._displacement2 > (0.499 * self.skin) ** 2
+            if rebuild or self.pairs.refreshed:
+                # the step's own first stage with no drift (the kernels are compiled already): it
+                # sets the stage states to the state and p to its EOS, as a step's end leaves them
+                self._phase("binning", lambda: self.integrator.start(0.0, rebuild, rebuild))
+            if rebuild:
+                self.list_builds += 1
+                self._displacement2 = 0.0
 
     # ---------------------------------------------------------------- steps
     def _advance_one(self, dt, rebuild=None):

@@ -7,7 +7,7 @@ import pytest
 import taichi as ti
 
 from taichi_sph.config import SolverConfig
-from taichi_sph.kernel import SUPPORT_FACTOR
+from taichi_sph.kernel import SUPPORT_FACTOR, wendland_c2
 from taichi_sph.particles import FLUID
 
 DP, C0, RHO0 = 0.01, 20.0, 1000.0
@@ -20,10 +20,17 @@ class ListProbe:
     def __init__(self, solver):
         self.s = solver
         self.out = ti.Vector.field(2, ti.i32, solver.n)
+        self.listed = ti.Vector.field(2, ti.i32, solver.n)  # the same through for_each_listed, within the support
 
     @ti.func
     def _task(self, i, j, r_ij, r, acc: ti.template()):
         acc += ti.Vector([1, self.s.particles.pid[j]])
+
+    @ti.func
+    def _listed_task(self, i, j, r_ij, r, acc: ti.template()):
+        # a physics task sees the skin's candidates too, and weighs them by W = 0: count only W > 0
+        if wendland_c2(r, self.s.h) > 0.0:
+            acc += ti.Vector([1, self.s.particles.pid[j]])
 
     @ti.kernel
     def _run(self):
@@ -31,10 +38,13 @@ class ListProbe:
             acc = ti.Vector([0, 0])
             self.s.pairs.for_each_neighbour(i, self._task, acc)
             self.out[i] = acc
+            acc2 = ti.Vector([0, 0])
+            self.s.pairs.for_each_listed(i, self._listed_task, acc2)
+            self.listed[i] = acc2
 
     def pairs(self):
         self._run()
-        return self.out.to_numpy()
+        return self.out.to_numpy(), self.listed.to_numpy()
 
 
 def brute_force_pairs(x, pid, support):
@@ -58,32 +68,37 @@ def scattered_block(rng, n_side=20, speed=SPEED):
     return x, v
 
 
-def make_solver(x, v, skin, integrator="midpoint", cfl=0.25):
+def make_solver(x, v, skin, integrator="midpoint", cfl=0.25, muscl=False):
     from taichi_sph.solver import Solver
     cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.5, -0.5), domain_hi=(0.7, 0.7),
-                       integrator=integrator, neighbour_skin=skin, density_band=0.9, cfl=cfl)
+                       integrator=integrator, neighbour_skin=skin, density_band=0.9, cfl=cfl, muscl=muscl)
     n = len(x)
     return Solver(cfg, x, v, np.full(n, RHO0), np.full(n, FLUID))
 
 
-@pytest.mark.parametrize("integrator", ["midpoint", "symplectic"])
-def test_no_pair_inside_the_support_is_missed_under_fast_motion(integrator):
+@pytest.mark.parametrize("integrator,muscl", [("midpoint", False), ("symplectic", False), ("midpoint", True),
+                                              ("symplectic", True)])
+def test_no_pair_inside_the_support_is_missed_under_fast_motion(integrator, muscl):
     """At every stage where a pair loop runs (midpoint: x^h; symplectic: x^n and x^h), the
-    lists hand each particle exactly the neighbours a brute-force search finds."""
+    lists hand each particle exactly the neighbours a brute-force search finds: through the
+    exact traversal, and through the physics' (all candidates, or with MUSCL the refreshed
+    ones) counting the pairs with W > 0."""
     rng = np.random.default_rng(3)
     x, v = scattered_block(rng, speed=SPEED)
     # each particle drifts up to dt/2 |v| = 0.07 dp to a stage, half of skin/2: lists last ~2 steps
-    s = make_solver(x, v, skin=0.3, integrator=integrator)
+    s = make_solver(x, v, skin=0.3, integrator=integrator, muscl=muscl)
+    assert s.pairs.refreshed == muscl
     probe = ListProbe(s)
     support = SUPPORT_FACTOR * s.cfg.h
     checked = []
 
     def check_stage():
-        got = probe.pairs()
+        got, listed = probe.pairs()
         pos, pid = s.particles.x.to_numpy(), s.particles.pid.to_numpy()
         count, pid_sum = brute_force_pairs(pos, pid, support)
         assert np.array_equal(got[:, 0], count), f"missed or extra pairs at stage {len(checked)}"
         assert np.array_equal(got[:, 1], pid_sum)
+        assert np.array_equal(listed[:, 0], count) and np.array_equal(listed[:, 1], pid_sum)
         checked.append(int(count.sum()))
 
     kernels = ("_rates_and_update",) if integrator == "midpoint" else ("_predictor", "_corrector")

@@ -40,7 +40,7 @@ FAST_TESTS = (
     "tests/test_balances.py", "tests/test_output_pressure.py", "tests/test_integrators.py",
     "tests/test_pair_rates.py", "tests/test_gradients.py", "tests/test_boundary.py",
     "tests/test_golden_jets.py", "tests/test_golden_poiseuille.py", "tests/test_poiseuille.py",
-    "tests/test_jet_impact.py", "tests/test_baseline.py", "tests/test_verlet_lists.py",
+    "tests/test_jet_impact.py", "tests/test_baseline.py", "tests/test_verlet_lists.py", "tests/test_shifting.py",
 )
 
 
@@ -139,10 +139,20 @@ MUTATIONS = (
     M("lists: the drift to the stage left out of the rebuild test",
       "reach = math.sqrt(max(self._displacement2, 0.0)) + 0.5 * dt * math.sqrt(max(self._v_max2, 0.0))",
       "reach = math.sqrt(max(self._displacement2, 0.0))"),
-    M("lists: the skin's candidates handed to the pair loops",
-      "for k in range(self.inner[i]):  # those within the support at the last refresh",
-      "for k in range(c):"),
-    M("lists: not refreshed between rebuilds", "            self.pairs.refresh_loops()", "            pass"),
+    M("lists: the exact traversal without its distance test", "                if r2 < support2:",
+      "                if r2 < 4.0 * support2:"),
+    M("lists: MUSCL's refreshed lists not refreshed between rebuilds", "            self.pairs.refresh_loops()",
+      "            pass"),
+    M("kernel: gradient factor not zero beyond the support (the pair loops see the skin)",
+      "t = ti.max(1.0 - r * (0.5 / h), 0.0)", "t = ti.abs(1.0 - r * (0.5 / h))"),
+    M("beta statistics: the skin's candidates counted", "            if r < self.support:",
+      "            if r < 2.0 * self.support:"),
+    # particle shifting, fused into the step
+    M("shifting: the step's shift left out", "                s._shift_particle(i, speed2)\n                s._finish_particle(i)\n        s._pack_reductions()\n\n    def advance_one(self, dt, rebuild):\n        self._stage",
+      "                s._finish_particle(i)\n        s._pack_reductions()\n\n    def advance_one(self, dt, rebuild):\n        self._stage"),
+    M("shifting: outward part kept at the surface", "        if F.surface[i] != INTERIOR:\n            d = without_outward_part",
+      "        if F.surface[i] == -1:\n            d = without_outward_part"),
+    M("shifting: density not carried to the new position", "P.rho[i] += d.dot(F.grad_rho[i])", "P.rho[i] += 0.0 * d.dot(F.grad_rho[i])"),
     M("lists: displacement since the build not measured",
       "ti.atomic_max(self.max_displacement2[None], self.pairs.displacement2(i))",
       "ti.atomic_max(self.max_displacement2[None], 0.0)"),
