@@ -122,11 +122,13 @@ class FreeSurface:
 
     @ti.func
     def _band_task(self, i, j, r_ij, r, acc: ti.template()):
+        """A surface neighbour counts if within the support (W > 0: the lists also hand over
+        candidates up to the skin beyond it), its grad C by its weight."""
         S = self.s
         if S.particles.kind[j] == FLUID:
-            if self.div_r[j] < SURFACE_DIVERGENCE:
-                acc.count += 1
-            acc.grad += (S.prm.mass[None] / S.particles.rho[j] * wendland_c2(r, S.h)) * self.grad_c[j]
+            w = wendland_c2(r, S.h)
+            acc.count += ti.select(w > 0.0 and self.div_r[j] < SURFACE_DIVERGENCE, 1, 0)
+            acc.grad += (S.prm.mass[None] / S.particles.rho[j] * w) * self.grad_c[j]
 
     @ti.func
     def concentration(self, i):
@@ -157,7 +159,7 @@ class FreeSurface:
             if P.kind[i] == FLUID:
                 band = self.BandAcc(count=0, grad=(S.prm.mass[None] / P.rho[i] * wendland_c2(0.0, S.h))
                                     * self.grad_c[i])
-                S.pairs.for_each_neighbour(i, self._band_task, band)
+                S.pairs.for_each_listed(i, self._band_task, band)
                 c = surface_class(self.div_r[i], band.count)
                 n_i = outward_normal(band.grad)
             self.surface[i] = c
