@@ -91,3 +91,21 @@ def test_statistics_are_those_of_the_step_forces():
     stats = s.beta_statistics()
     np.testing.assert_allclose(stats["mean"], [expected, expected], rtol=1e-12)
     np.testing.assert_allclose(stats["count"], [1, 1])
+
+
+@pytest.mark.parametrize("muscl", [False, True])
+def test_statistics_count_the_pairs_within_the_support_only(muscl):
+    """First order, the force loop also runs over the lists' candidates up to the skin beyond
+    the support (their terms vanish there); the statistics must not count them. A pair 1.05
+    supports apart is such a candidate (skin 0.5 dp = 0.125 support); one 0.95 apart a pair."""
+    from taichi_sph.kernel import SUPPORT_FACTOR
+    from taichi_sph.solver import Solver
+    for gap, expected in ((1.05, 0), (0.95, 1)):
+        cfg = SolverConfig(dp=0.1, c0=10.0, beta="zhang", domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0),
+                           collect_beta_stats=True, muscl=muscl)
+        support = SUPPORT_FACTOR * cfg.h
+        assert cfg.neighbour_skin * cfg.dp > 0.05 * support
+        x = np.array([[0.0, 0.0], [gap * support, 0.0]])
+        s = Solver(cfg, x, np.array([[1.0, 0.0], [-1.0, 0.0]]), np.full(2, 1000.0), np.full(2, FLUID))
+        s.initialize()
+        np.testing.assert_array_equal(s.beta_statistics()["count"], [expected, expected])
