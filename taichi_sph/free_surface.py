@@ -21,8 +21,8 @@ particles: into the fluid near the surface, -grad C/|grad C| is the outward norm
 FreeSurface gathers over the solver's neighbour list in the list's order: no atomics, bitwise
 repeatable. detect() runs at snapshots, on lists made current at the current positions
 (`surface`, `div_r` are written to particles.h5 as free_surface and position_divergence); with
-shifting on, every step runs `concentration` inside its last pair loop and `band_loops` after
-it, at the stage's positions (shifting.py).
+shifting on, every step runs detect_loops in its last launch, at the stage's positions
+(shifting.py).
 """
 import numpy as np
 import taichi as ti
@@ -97,8 +97,8 @@ class FreeSurface:
 
     @ti.func
     def _density(self, j):
-        """The fluid's written density (after a step rho^{n+1}; inside a step's last pair loop
-        still rho^n); a wall's extrapolated density (its rho stays rho0)."""
+        """The fluid's written density (after a step rho^{n+1}; in a step's last launch, before
+        its update, still rho^n); a wall's extrapolated density (its rho stays rho0)."""
         S = self.s
         rho = S.particles.rho[j]
         if S.particles.kind[j] != FLUID:
@@ -133,8 +133,7 @@ class FreeSurface:
     @ti.func
     def concentration(self, i):
         """div r, grad C and grad rho of particle i (one gather over its neighbours; the
-        defaults of a full support for a wall): the first gather, which a step with shifting on
-        runs inside its last pair loop (shifting.py)."""
+        defaults of a full support for a wall)."""
         S = self.s
         zero = ti.Vector.zero(float, 2)
         acc = self.Acc(div=BULK_DIVERGENCE, grad=zero, grad_close=zero, grad_rho=zero)

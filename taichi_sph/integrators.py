@@ -38,8 +38,9 @@ may have moved more than skin/2 since the last build); otherwise the lists of th
 serve: they still hold every pair, and the pair loops run over all their candidates, each
 term zero beyond the support, or (MUSCL) over those within the support, refreshed at the
 stage's positions (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions
-(particle_kernels.py) on the state it has just written. With shifting on, the last pair loop
-gathers the shift's detection sums too, and the last update shifts each particle (shifting.py).
+(particle_kernels.py) on the state it has just written. With shifting on, the same launch
+runs the shift's detection after its last pair loop and shifts each particle in its last
+update (shifting.py).
 """
 import taichi as ti
 
@@ -110,8 +111,8 @@ class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook,
         s = self.s
         P = s.particles
         s._reset_reductions()
-        s._rates_loop(True)
-        s._shift_band_loops()
+        s._rates_loop()
+        s._shift_detect_loops()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
@@ -150,7 +151,7 @@ class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not
         P = s.particles
         s._reset_reductions()
         s._continuity_loop()
-        s._shift_band_loops()
+        s._shift_detect_loops()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
@@ -190,7 +191,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
     def _predictor(self, dt: float):
         s = self.s
         P = s.particles
-        s._rates_loop(False)
+        s._rates_loop()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:
@@ -208,8 +209,8 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
         s = self.s
         P = s.particles
         s._reset_reductions()
-        s._rates_loop(True)
-        s._shift_band_loops()
+        s._rates_loop()
+        s._shift_detect_loops()
         ti.loop_config(serialize=s.serial_cheap)
         for i in range(s.n):
             if P.kind[i] == FLUID:

@@ -141,10 +141,9 @@ class ParticleKernels(PairPhysics):
             self.beta_stats[i] = ti.Vector([acc.lo, acc.hi, acc.total, ti.cast(acc.count, float)])
 
     @ti.func
-    def _rates_loop(self, last: ti.template()):
+    def _rates_loop(self):
         """a and drho/dt of every fluid particle from one fused pair loop (eqs. 3, 4), at the
-        stage states; with collect_beta, each pair's beta of the force goes to beta_stats.
-        last: the step's last pair loop, which also gathers the shifting's detection sums."""
+        stage states; with collect_beta, each pair's beta of the force goes to beta_stats."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
@@ -156,22 +155,17 @@ class ParticleKernels(PairPhysics):
                 self._store_beta_stats(i, acc)
             elif ti.static(self.collect_beta):
                 self.beta_stats[i] = ti.Vector([1e30, -1e30, 0.0, 0.0])
-            self._shift_sums(i, last)
 
     # ------------------------------------------------------------ shifting, fused into the step
-    # With shifting on, the step's last pair loop also gathers each particle's detection sums
-    # (its neighbours are in cache), the same launch then runs the band gather and shifts each
-    # particle in its final update: no launch, list pass or guard pass of its own
-    # (shifting.py). All compile-time: shifting off compiles none of it.
+    # With shifting on, the step's last launch runs the detection's two gathers right after its
+    # last pair loop, at the stage's positions and over the stage's lists, and shifts each
+    # particle in its final update: no launch, list pass or guard pass of its own (shifting.py).
+    # All compile-time: shifting off compiles none of it. (The first gather run inside the pair
+    # loop instead, the neighbours' data in cache, measured no faster.)
     @ti.func
-    def _shift_sums(self, i, last: ti.template()):
-        if ti.static(last and self.shifting):
-            self.free_surface.concentration(i)
-
-    @ti.func
-    def _shift_band_loops(self):
+    def _shift_detect_loops(self):
         if ti.static(self.shifting):
-            self.free_surface.band_loops()
+            self.free_surface.detect_loops()
 
     @ti.func
     def _shift_particle(self, i, speed2):
@@ -197,8 +191,7 @@ class ParticleKernels(PairPhysics):
 
     @ti.func
     def _continuity_loop(self):
-        """drho/dt of every particle (eq. 3) at the stage states, alone (verlet); 0 for walls.
-        The step's last pair loop: it gathers the shifting's detection sums too."""
+        """drho/dt of every particle (eq. 3) at the stage states, alone (verlet); 0 for walls."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
@@ -206,7 +199,6 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == FLUID:
                 self.pairs.for_each_listed(i, self._continuity_task, d)
             P.drho[i] = d * self.dens[i]
-            self._shift_sums(i, True)
 
     # ------------------------------------------------------------ guard
     # The guard and the time step's reductions run inside the last loop of every step (and

@@ -47,11 +47,12 @@ transport velocity of Adami et al. (2013, SPHinXsys, PySPH) changes the momentum
 itself, which the paper's scheme must not see.
 
 In a step (integrators.py, particle_kernels.py) the shift is fused into the step's last launch:
-the last pair loop gathers each particle's detection sums (FreeSurface.concentration) at the
-stage's positions x^h, a second gather classifies (FreeSurface.band_loops), and the final update
-applies `apply` after the drift to x^{n+1}. The former separate launch after the step (the lists
-made current first, then both gathers at x^{n+1}) cost 1.9-2.0 times a first-order step
-(tools/bench.py --shifting none delta-plus). `shift()` is that operator alone, on the current state.
+right after the last pair loop it runs the detection (FreeSurface.detect_loops) over the stage's
+lists at the stage's positions x^h, and the final update applies `apply` after the drift to
+x^{n+1}: no launch, list pass or guard pass of its own (before, a launch after the step made the
+lists current at x^{n+1} first). Cost: the two gathers, about 1.3 times the first-order rates
+loop (tools/bench.py --shifting none delta-plus). `shift()` is the operator alone, on the
+current state (detection at the current positions).
 """
 import taichi as ti
 
