@@ -57,3 +57,18 @@ def test_dask_local_cluster(tmp_path):
                                 quiet=True)
     assert [r["status"] for r in rows] == ["completed", "failed"]
     assert (tmp_path / "dask" / study.run_id(GOOD) / "summary.json").exists()
+
+
+def test_longest_runs_are_started_first():
+    """The pool starts the longest runs first (the workers then end together); the estimate by
+    hand: Poiseuille dp 0.02 to 1 s with MUSCL, 1e-5 s x 1/0.02^3 x 1.8 + 1.5 s of start-up."""
+    s = study.spec("poiseuille", 0.02, "new", t_end=1.0, muscl=True)
+    assert study.estimated_seconds(s) == pytest.approx(1.5 + 1e-5 * 125000 * 1.8)
+    specs = study.build_matrix("quick")
+    order = study.longest_first(specs, list(range(len(specs))))
+    assert sorted(order) == list(range(len(specs)))
+    est = [study.estimated_seconds(specs[i]) for i in order]
+    assert est == sorted(est, reverse=True)
+    first, last = specs[order[0]], specs[order[-1]]
+    assert first["scene"] == "poiseuille" and first["dp"] == 0.01 and first["muscl"]
+    assert study.estimated_seconds(last) < 2.0  # a short one: the jets to 0.03 s or a coarse channel

@@ -154,6 +154,31 @@ def default_workers(threads):
     return max(1, (os.cpu_count() or 1) // threads)
 
 
+# seconds of computing a run, roughly, per t_end / dp^3 (particles ~ dp^-2, steps ~ t_end / dp),
+# fitted on a quick report (one thread); only the order of the estimates matters (longest_first)
+COST_PER_T_DP3 = {"poiseuille": 1.0e-5, "jet_impact": 3.3e-5}
+START_SECONDS = 1.5  # a run's start-up and compiling, whatever its size
+
+
+def estimated_seconds(s):
+    """A rough cost of a run, for scheduling: particles x steps, MUSCL 1.8x, shifting 2x, symplectic
+    2x (two force evaluations a step), faster flows (speed / c0) more steps, plus the start-up."""
+    cost = COST_PER_T_DP3.get(s["scene"], 3.3e-5) * s["t_end"] / s["dp"] ** 3
+    cost *= 1.8 if s.get("muscl") else 1.0
+    cost *= 2.0 if s.get("shifting") else 1.0
+    cost *= 2.0 if s.get("integrator") == "symplectic" else 1.0
+    if s.get("speed") and s.get("c0"):
+        cost *= 1.0 + s["speed"] / s["c0"]
+    return START_SECONDS + cost
+
+
+def longest_first(specs, todo):
+    """The indices of `todo` in the order a pool should start them: the longest runs first, so that
+    the last ones to finish are short ones and the workers end together (the rows keep the
+    matrix order). Ties keep the matrix order."""
+    return sorted(todo, key=lambda i: -estimated_seconds(specs[i]))
+
+
 def run_matrix(specs, root, workers=None, threads=1, retry_failed=False, dask=None, quiet=False,
                timeout=None):
     """Runs what is not finished yet; returns the rows of all specs, in matrix order."""
@@ -171,6 +196,7 @@ def run_matrix(specs, root, workers=None, threads=1, retry_failed=False, dask=No
               f"({'dask ' + dask if dask else f'{workers or default_workers(threads)} workers x {threads} threads'})",
               file=sys.stderr)
     progress = Progress(len(todo), enabled=not quiet and bool(todo), unit="runs")
+    todo = longest_first(specs, todo)
     if todo:
         if dask:
             from distributed import Client, as_completed
