@@ -134,9 +134,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         """Lists that hold every pair at the current positions, for a loop that reads them there
         (free surface, diagnostics at a snapshot): rebuilt (binning and permutation included)
         if a particle has moved more than skin/2 since their build, else refreshed if they are
-        refreshed lists. With no skin the lists of
-        the step's stage serve as before (they miss only what the step's second half-drift
-        moved across the support)."""
+        refreshed lists. With no skin the lists of the step's stage serve as before (they miss
+        only what the step's second half-drift moved across the support)."""
         if self.skin > 0.0 and self.list_builds > 0:
             rebuild = self._displacement2 > (0.499 * self.skin) ** 2
             if rebuild or self.pairs.refreshed:
