@@ -79,7 +79,6 @@ class ParticleKernels(PairPhysics):
         else:
             self.pairs.refresh_loops()
 
-
     @ti.func
     def _output_pressure(self, i):
         """p of the density written out (rho^{n+1}); the next stage recomputes the p it uses."""
@@ -156,23 +155,6 @@ class ParticleKernels(PairPhysics):
             elif ti.static(self.collect_beta):
                 self.beta_stats[i] = ti.Vector([1e30, -1e30, 0.0, 0.0])
 
-    # ------------------------------------------------------------ shifting, fused into the step
-    # With shifting on, the step's last launch runs the detection's two gathers right after its
-    # last pair loop, at the stage's positions and over the stage's lists, and shifts each
-    # particle in its final update: no launch, list pass or guard pass of its own (shifting.py).
-    # All compile-time: shifting off compiles none of it. (The first gather run inside the pair
-    # loop instead, the neighbours' data in cache, measured no faster.)
-    @ti.func
-    def _shift_detect_loops(self):
-        if ti.static(self.shifting):
-            self.free_surface.detect_loops()
-
-    @ti.func
-    def _shift_particle(self, i, speed2):
-        """Fluid particle i shifted at the end of the step (speed2: max |v|^2 at its start)."""
-        if ti.static(self.shifting):
-            self.shifter.apply(i, self.shifter.mach(speed2))
-
     @ti.func
     def _momentum_loop(self):
         """a of every fluid particle (eq. 4) at the stage states, alone (verlet)."""
@@ -199,6 +181,23 @@ class ParticleKernels(PairPhysics):
             if P.kind[i] == FLUID:
                 self.pairs.for_each_listed(i, self._continuity_task, d)
             P.drho[i] = d * self.dens[i]
+
+    # ------------------------------------------------------------ shifting, fused into the step
+    # With shifting on, the step's last launch runs the detection's two gathers right after its
+    # last pair loop, at the stage's positions and over the stage's lists, and shifts each
+    # particle in its final update: no launch, list pass or guard pass of its own (shifting.py).
+    # All compile-time: shifting off compiles none of it. (The first gather run inside the pair
+    # loop instead, the neighbours' data in cache, measured no faster.)
+    @ti.func
+    def _shift_detect_loops(self):
+        if ti.static(self.shifting):
+            self.free_surface.detect_loops()
+
+    @ti.func
+    def _shift_particle(self, i, speed2):
+        """Fluid particle i shifted at the end of the step (speed2: max |v|^2 at its start)."""
+        if ti.static(self.shifting):
+            self.shifter.apply(i, self.shifter.mach(speed2))
 
     # ------------------------------------------------------------ guard
     # The guard and the time step's reductions run inside the last loop of every step (and
