@@ -28,6 +28,9 @@ import taichi as ti
 SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq", "two_mass",
            "two_mass_mu")
 VECTORS = ("g", "v_wall")
+# the SolverConfig fields these values come from (and the time step, on the host): two configs
+# that differ in these alone run the same compiled kernels (Solver.compile_key)
+CONFIG_FIELDS = ("c0", "rho0", "eta", "nu", "cfl", "density_band", "body_force", "wall_velocity")
 
 
 @ti.data_oriented
@@ -46,6 +49,10 @@ class RunParameters:
             setattr(self, name, ti.field(float, ()))
         for name in VECTORS:
             setattr(self, name, ti.Vector.field(2, float, ()))
+        self.fill(cfg)
+
+    def fill(self, cfg):
+        """The values of `cfg`, in one launch (a solver restarted for another run refills them)."""
         c0 = float(cfg.c0)
         self._fill(c0, float(cfg.rho0), float(cfg.eta), float(cfg.mass), float(cfg.rho0 * cfg.nu),
                    float(cfg.cfl), float(cfg.density_band), float(cfg.body_force[0]), float(cfg.body_force[1]),

@@ -4,6 +4,7 @@ The kernels over particles are in particle_kernels.py, the per-pair physics in
 pair_physics.py, the step sequences of the three integrators (midpoint, verlet, symplectic;
 SolverConfig.integrator) in integrators.py.
 """
+import hashlib
 import math
 import time
 
@@ -21,7 +22,7 @@ from .neighbours import CellGrid, fitting_reach
 from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
                                STATUS_TEXT, ParticleKernels)
 from .particles import FLUID, WALL, Particles
-from .run_parameters import RunParameters
+from .run_parameters import CONFIG_FIELDS, RunParameters
 
 class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
     def __init__(self, cfg: SolverConfig, x, v, rho, kind):
@@ -35,7 +36,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.serial_cheap = cheap_loops_serial(self.n)  # compile-time: small runs (loop_policy.py)
         self.serial_pairs = pair_loops_serial(self.n)
         self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap)
-        self.particles.load(x, v, rho, kind)
+        self.key = self.compile_key(cfg, kind)
         # the velocity and density the pair loops read: the stage states of the integrator
         self.vel = self.particles.v_mid
         self.dens = self.particles.rho_mid
@@ -60,7 +61,6 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         # the candidates within the support (neighbour_list.py: measured faster on the jets)
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
                                    serial=self.serial_pairs, refreshed=cfg.muscl)
-        self.list_builds = 0
         # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
         self.prm = RunParameters(cfg)
         # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
@@ -78,12 +78,18 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.max_displacement2 = ti.field(float, ())
         # (status, max |v|^2, max |a|^2, max p, max displacement^2) of the last guarded state
         self.reduction = ti.Vector.field(5, float, ())
-        self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0
-        self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
-        self.peak_time = 0.0
         if self.collect_beta:  # per-particle min/max/sum/count of beta over its pairs, in the forces
             self.beta_stats = ti.Vector.field(4, float, self.n)
             self.beta_stats_tmp = ti.Vector.field(4, float, self.n)  # for the permutation
+        self._start_run(x, v, rho, kind)
+
+    def _start_run(self, x, v, rho, kind):
+        """The initial state and the host's record of a run at t = 0 (initialize() comes next)."""
+        self.particles.load(x, v, rho, kind)
+        self.list_builds = 0
+        self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0
+        self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
+        self.peak_time = 0.0
         self.time = 0.0
         self.steps = 0
         self.dt = 0.0
@@ -94,6 +100,31 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.phase_seconds = {"binning": 0.0, "neighbour list": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
                               "continuity": 0.0, "rates": 0.0, "guard": 0.0}
         self.timed = False  # when True, phases are synchronised and timed (benchmarks)
+
+    # ================================================================ another run, same kernels
+    @staticmethod
+    def compile_key(cfg, kind):
+        """What a solver's fields and compiled kernels depend on: the config less its run-time
+        values (run_parameters.CONFIG_FIELDS, but whether there is viscosity at all), and the
+        particle kinds (their count, their order, walls or none). Runs of one key can share a
+        solver (restart; warm.py keeps the last one it built and compares keys)."""
+        d = cfg.as_dict()
+        for name in CONFIG_FIELDS:
+            d.pop(name)
+        d["viscous"] = cfg.nu > 0
+        kind = np.ascontiguousarray(kind, dtype=np.int32)
+        return repr(sorted(d.items())), hashlib.sha1(kind.tobytes()).hexdigest()
+
+    def restart(self, cfg: SolverConfig, x, v, rho, kind):
+        """This solver ready for another run of its compile key, with no kernel compiled: the new
+        numbers, the new initial state and time 0; initialize() next, as after construction.
+        Bitwise the run a new solver would do (tests/test_warm_runs.py)."""
+        if self.compile_key(cfg, kind) != self.key:
+            raise ValueError("restart needs a run of the same scheme, geometry and particle kinds "
+                             "(Solver.compile_key)")
+        self.cfg = cfg.validate()
+        self.prm.fill(cfg)
+        self._start_run(x, v, rho, kind)
 
     # ================================================================ driver
     def _phase(self, name, fn):
