@@ -130,5 +130,8 @@ class JetImpact:
                 f"{summary['particle_steps_per_second']:.3g} particle-steps/s")
 
 
+SCENE = JetImpact  # for runs from Python (tools/study_workers.py)
+
+
 if __name__ == "__main__":
     sys.exit(simulation.run(JetImpact()))

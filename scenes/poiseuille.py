@@ -123,5 +123,8 @@ class Poiseuille:
                 f"{summary['particle_steps_per_second']:.3g} particle-steps/s")
 
 
+SCENE = Poiseuille  # for runs from Python (tools/study_workers.py)
+
+
 if __name__ == "__main__":
     sys.exit(simulation.run(Poiseuille()))

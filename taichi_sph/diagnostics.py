@@ -80,22 +80,28 @@ def shepard_average(sum_wp, sum_w, own):
     return avg
 
 
+PROBE_FIGURES = ("nearest", "p_avg", "p", "div_r", "offset")  # NeighbourhoodProbe.measure, in its columns
+
+
 @ti.data_oriented
 class NeighbourhoodProbe:
     """Per-particle nearest-neighbour distance, Shepard average of p, position divergence and
-    neighbours' centroid, from the solver's neighbour list and current state (fields in the run's
+    neighbours' centroid, from the solver's neighbour list and current state (in the run's
     precision)."""
 
     def __init__(self, solver):
         self.solver = solver
-        n = solver.n
-        self.nearest = ti.field(float, n)
-        self.p_avg = ti.field(float, n)
-        self.p_own = ti.field(float, n)
-        self.div_r = ti.field(float, n)
-        self.offset = ti.field(float, n)
         self.ProbeAcc = ti.types.struct(r_min=float, w=float, wp=float, div=float,
                                         centroid=ti.types.vector(2, float))
+
+    @classmethod
+    def of(cls, solver):
+        """The solver's probe, made on its first use: a solver restarted for another run
+        (warm.py) keeps its compiled kernel."""
+        probe = getattr(solver, "_neighbourhood_probe", None)
+        if probe is None:
+            probe = solver._neighbourhood_probe = cls(solver)
+        return probe
 
     @ti.func
     def _pressure(self, j):
@@ -124,7 +130,9 @@ class NeighbourhoodProbe:
         acc.div -= vol * kernel_gradient_factor(r, S.h) * r * r  # div r = -sum V_j r_ij . grad_i W_ij
 
     @ti.kernel
-    def _measure(self):
+    def _measure(self, out: ti.types.ndarray(ndim=2)):
+        """Each particle's row of `out`: nearest, p_avg, p, div_r, offset (written to the host's
+        array directly: one kernel to compile, no fields to copy out)."""
         S = self.solver
         P = S.particles
         for i in range(S.n):
@@ -132,21 +140,22 @@ class NeighbourhoodProbe:
             acc = self.ProbeAcc(r_min=1e30, w=0.0, wp=0.0, div=0.0, centroid=ti.Vector.zero(float, 2))
             if P.kind[i] == FLUID:
                 S.pairs.for_each_neighbour(i, self._probe_task, acc)
-            self.nearest[i] = acc.r_min
-            self.p_own[i] = own
-            self.p_avg[i] = shepard_average(acc.wp, acc.w, own)
-            self.div_r[i] = acc.div
-            self.offset[i] = 1e30
+            offset = 1e30
             if acc.w > 0.0:
-                self.offset[i] = acc.centroid.norm() / acc.w
+                offset = acc.centroid.norm() / acc.w
+            out[i, 0] = acc.r_min
+            out[i, 1] = shepard_average(acc.wp, acc.w, own)
+            out[i, 2] = own
+            out[i, 3] = acc.div
+            out[i, 4] = offset
 
     def measure(self):
         """{nearest, p_avg, p, div_r, offset}: numpy f64 arrays in the solver's current order
         (offset: distance from the particle to the kernel-weighted centroid of its neighbours)."""
-        self._measure()
-        return {k: getattr(self, f).to_numpy().astype(np.float64) for k, f in
-                (("nearest", "nearest"), ("p_avg", "p_avg"), ("p", "p_own"), ("div_r", "div_r"),
-                 ("offset", "offset"))}
+        dtype = np.float32 if self.solver.particles.rho.dtype == ti.f32 else np.float64
+        out = np.empty((self.solver.n, len(PROBE_FIGURES)), dtype)
+        self._measure(out)
+        return {k: out[:, c].astype(np.float64) for c, k in enumerate(PROBE_FIGURES)}
 
 
 def is_interior(div_r, offset, dp):
@@ -220,7 +229,7 @@ class RunDiagnostics:
     depth] at which a steady scene's physics dissipates (and its forcing supplies) energy."""
 
     def __init__(self, solver, out_dir, p_ref, contact=None, dissipation=None):
-        self.probe = NeighbourhoodProbe(solver)
+        self.probe = NeighbourhoodProbe.of(solver)
         self.solver = solver
         self.path = os.path.join(out_dir, "diagnostics.csv")
         self.p_ref = float(p_ref)

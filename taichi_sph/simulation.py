@@ -21,7 +21,7 @@ import traceback
 
 import numpy as np
 
-from . import __version__, backend, cli, interrupt, io, outputs
+from . import __version__, backend, cli, interrupt, io, outputs, warm
 from .config import ConfigError
 from .particles import FLUID
 from .progress import Progress
@@ -98,9 +98,13 @@ def _run(scene, argv, ctx):
     ctx.summary.update({"dp": cfg.dp, "beta": cfg.beta, "muscl": cfg.muscl, "h_factor": cfg.h_factor,
                         "precision": args.precision, "arch_requested": args.arch, "t_end": args.t_end})
     t_wall0 = time.perf_counter()
-    extra = {"cpu_max_num_threads": args.threads} if args.threads else {}
     ctx.phase = "start-up (initialising Taichi)"
-    arch = backend.init(args.arch, args.precision, quiet=args.quiet, **extra)
+    session = warm.current()  # warm runs (warm.py): Taichi and the compiled solvers kept
+    if session is not None:
+        arch = session.init(args.arch, args.precision, quiet=args.quiet, threads=args.threads)
+    else:
+        extra = {"cpu_max_num_threads": args.threads} if args.threads else {}
+        arch = backend.init(args.arch, args.precision, quiet=args.quiet, **extra)
     ctx.summary["arch"] = arch
     ctx.phase = "start-up (compiling the kernels)"
     from .solver import Solver  # after ti.init: the solver allocates fields
@@ -109,7 +113,7 @@ def _run(scene, argv, ctx):
         from . import render
 
     t0 = time.perf_counter()
-    solver = Solver(cfg, x, v, rho, kind)
+    solver = session.solver(cfg, x, v, rho, kind) if session is not None else Solver(cfg, x, v, rho, kind)
     solver.out_dir = args.out
     code, msg = solver.initialize()
     summary = _base_summary(scene, args, cfg, arch, solver)
@@ -173,8 +177,12 @@ def _run(scene, argv, ctx):
             progress.close(solver.time, solver.steps)
     except KeyboardInterrupt:
         status, reason = "interrupted", "interrupted by the user"
+        if session is not None:  # Taichi may have stopped mid-call: the solver is not trusted again
+            session.discard(solver)
     except Exception as e:  # keep what was written; say what happened in one line
         status, reason = "error", f"{type(e).__name__}: {e}"
+        if session is not None:
+            session.discard(solver)
         with open(os.path.join(args.out, "error.log"), "w") as f:
             traceback.print_exc(file=f)
     ctx.finish()
