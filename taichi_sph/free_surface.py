@@ -19,7 +19,7 @@ pair closer than dp, so that a clumped pair is pushed apart harder. It points to
 particles: into the fluid near the surface, -grad C/|grad C| is the outward normal.
 
 FreeSurface gathers over the solver's neighbour list in the list's order: no atomics, bitwise
-repeatable. detect() runs at snapshots, on lists made current at the current positions
+repeatable. fields() runs the detection at snapshots, on lists made current at the current positions
 (`surface`, `div_r` are written to particles.h5 as free_surface and position_divergence); with
 shifting on, every step runs detect_loops in its last launch, at the stage's positions
 (shifting.py).
@@ -173,12 +173,17 @@ class FreeSurface:
         self.band_loops()
 
     @ti.kernel
-    def detect(self):
+    def _detect(self, surface: ti.types.ndarray(ndim=1), div_r: ti.types.ndarray(ndim=1)):
+        """Both gathers, and their outputs copied into the host's arrays (one kernel to compile)."""
         self.detect_loops()
+        for i in range(self.s.n):
+            surface[i] = self.surface[i]
+            div_r[i] = self.div_r[i]
 
     def fields(self):
         """{free_surface (i32: 0 interior, 1 near, 2 surface), position_divergence (f64)} in the
         solver's current particle order, computed now from the current positions."""
-        self.detect()
-        return {"free_surface": self.surface.to_numpy().astype(np.int32),
-                "position_divergence": self.div_r.to_numpy().astype(np.float64)}
+        dtype = np.float32 if self.div_r.dtype == ti.f32 else np.float64
+        surface, div_r = np.empty(self.s.n, np.int32), np.empty(self.s.n, dtype)
+        self._detect(surface, div_r)
+        return {"free_surface": surface, "position_divergence": div_r.astype(np.float64)}

@@ -72,12 +72,27 @@ class Particles:
             self.rho_mid[i] = self.rho[i]
 
     def to_numpy(self):
-        """Host copy for output (never called inside the time loop except for output)."""
-        return {
-            "position": self.x.to_numpy(), "velocity": self.v.to_numpy(),
-            "density": self.rho.to_numpy(), "pressure": self.p.to_numpy(),
-            "kind": self.kind.to_numpy(), "id": self.pid.to_numpy(),
-        }
+        """Host copy for output (never called inside the time loop except for output), in the
+        fields' precision."""
+        dtype = np.float32 if self.rho.dtype == ti.f32 else np.float64
+        out = {"position": np.empty((self.n, 2), dtype), "velocity": np.empty((self.n, 2), dtype),
+               "density": np.empty(self.n, dtype), "pressure": np.empty(self.n, dtype),
+               "kind": np.empty(self.n, np.int32), "id": np.empty(self.n, np.int32)}
+        self._dump(*out.values())
+        return out
+
+    @ti.kernel
+    def _dump(self, x: ti.types.ndarray(ndim=2), v: ti.types.ndarray(ndim=2), rho: ti.types.ndarray(ndim=1),
+              p: ti.types.ndarray(ndim=1), kind: ti.types.ndarray(ndim=1), pid: ti.types.ndarray(ndim=1)):
+        """The output state in one launch: one kernel to compile, where to_numpy compiled one a
+        field."""
+        for i in range(self.n):
+            x[i, 0], x[i, 1] = self.x[i][0], self.x[i][1]
+            v[i, 0], v[i, 1] = self.v[i][0], self.v[i][1]
+            rho[i] = self.rho[i]
+            p[i] = self.p[i]
+            kind[i] = self.kind[i]
+            pid[i] = self.pid[i]
 
     @ti.func
     def permute_loops(self, order: ti.template()):
