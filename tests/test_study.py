@@ -33,6 +33,7 @@ def test_resume_and_failure_recorded(tmp_path, monkeypatch):
 
     calls = []
     monkeypatch.setattr(study, "run_one", lambda *a, **k: calls.append(a) or {})
+    monkeypatch.setattr(study, "run_pool", lambda *a, **k: calls.append(a))
     again = study.run_matrix([GOOD, BAD], str(root), workers=2, quiet=True)
     assert calls == [], "a finished sweep must run nothing new"
     assert [r["status"] for r in again] == ["completed", "failed"]

@@ -313,6 +313,8 @@ def main(argv=None):
     p.add_argument("--dask", default=None, help="address of a Dask scheduler to hand the runs to")
     p.add_argument("--timeout", type=float, default=None, help="seconds one run may take")
     p.add_argument("--retry-failed", action="store_true", help="rerun runs recorded as failed")
+    p.add_argument("--isolated", action="store_true", help="each run in a process of its own (default: warm "
+                   "workers, tools/study_workers.py)")
     args = p.parse_args(argv)
 
     import study  # noqa: E402 - only the command line runs simulations
@@ -323,11 +325,12 @@ def main(argv=None):
     load0 = _loadavg()
     t0 = time.perf_counter()
     rows = study.run_matrix(specs, root, workers=args.workers, threads=args.threads, retry_failed=args.retry_failed,
-                            dask=args.dask, timeout=args.timeout)
+                            dask=args.dask, timeout=args.timeout, isolated=args.isolated)
     study_seconds = time.perf_counter() - t0
     load1 = _loadavg()
     workers = (f"Dask scheduler {args.dask}" if args.dask else
-               f"{args.workers or study.default_workers(args.threads)} local worker(s)") + f" × {args.threads} thread(s)"
+               f"{args.workers or study.default_workers(args.threads)} local {'isolated' if args.isolated else 'warm'} "
+               "worker(s)") + f" × {args.threads} thread(s)"
     meta = {"mode": args.mode, "date": date, "study_seconds": study_seconds, "already_done": already,
             "command": shlex.join([sys.executable] + sys.argv) + f"  (in {os.getcwd()})",
             "workers_text": workers, "machine": machine_info(), "taichi_version": taichi_version(root),

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Study runner: a matrix of runs (scene x beta x MUSCL x dp x eta x c0 ...), each in its own
-folder through the scene scripts, in parallel worker processes, resumable.
+folder, in parallel warm worker processes (study_workers.py; --isolated: each run a scene
+script's process), resumable.
 
     python tools/study.py --matrix quick --out runs/study          # local pool
     python tools/study.py --matrix quick --out runs/study --dask tcp://host:8786
@@ -16,12 +17,14 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from taichi_sph.progress import Progress  # noqa: E402
+from study_workers import run_pool  # noqa: E402
 
 FINISHED = ("completed", "unstable")
 RUN_KEYS = ("scene", "dp", "t_end", "beta", "eta", "muscl", "integrator", "shifting", "c0", "speed", "offset", "cfl",
@@ -111,8 +114,9 @@ def finished_result(out_dir, retry_failed=False):
 
 
 def run_one(s, root, threads=1, timeout=None):
-    """Runs one spec (in this process's machine); returns its result row. Safe to call from a
-    Dask worker: it only needs this file, the scenes and the package."""
+    """Runs one spec in a process of its own (on this process's machine); returns its result row.
+    Safe to call from a Dask worker: it needs the tools/ folder (this file, study_workers.py), the
+    scenes and the package."""
     out_dir = os.path.join(root, run_id(s))
     os.makedirs(out_dir, exist_ok=True)
     t0 = time.perf_counter()
@@ -121,12 +125,18 @@ def run_one(s, root, threads=1, timeout=None):
         code, err = proc.returncode, proc.stderr
     except subprocess.TimeoutExpired:
         code, err = -1, f"timed out after {timeout} s"
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    return recorded(s, root, code, lines[-1] if lines else None, time.perf_counter() - t0)
+
+
+def recorded(s, root, code, reason, seconds):
+    """The result row of a run that ended with exit code `code` (reason: its last stderr line),
+    with failure.json written for a run that left no finished summary."""
+    out_dir = os.path.join(root, run_id(s))
     summary = _read_json(os.path.join(out_dir, "summary.json"))
     if summary is None or summary.get("status") not in FINISHED:
-        lines = [ln for ln in err.strip().splitlines() if ln.strip()]
         summary = {"status": "failed", "stable": None, "exit_code": code,
-                   "reason": lines[-1] if lines else f"exit code {code}",
-                   "wall_seconds": time.perf_counter() - t0}
+                   "reason": reason or f"exit code {code}", "wall_seconds": seconds}
         with open(os.path.join(out_dir, "failure.json"), "w") as f:
             json.dump(summary, f, indent=2)
     else:
@@ -179,9 +189,30 @@ def longest_first(specs, todo):
     return sorted(todo, key=lambda i: -estimated_seconds(specs[i]))
 
 
+def run_warm(specs, todo, root, rows, workers, threads, timeout, progress):
+    """The runs `todo` on warm workers (study_workers.py), their rows into `rows`."""
+    jobs = []
+    for i in todo:
+        out_dir = os.path.abspath(os.path.join(root, run_id(specs[i])))  # the workers run in the repository
+        os.makedirs(out_dir, exist_ok=True)
+        jobs.append((i, specs[i], command(specs[i], out_dir, threads)[2:]))
+    lock = threading.Lock()
+    finished = []
+
+    def done(i, code, reason, seconds):
+        row_i = recorded(specs[i], root, code, reason, seconds)
+        with lock:
+            rows[i] = row_i
+            finished.append(i)
+            progress.update(len(finished), len(finished))
+
+    run_pool(jobs, workers, done, timeout, log_path=os.path.join(root, "workers.log"))
+
+
 def run_matrix(specs, root, workers=None, threads=1, retry_failed=False, dask=None, quiet=False,
-               timeout=None):
-    """Runs what is not finished yet; returns the rows of all specs, in matrix order."""
+               timeout=None, isolated=False):
+    """Runs what is not finished yet; returns the rows of all specs, in matrix order. Locally on
+    warm workers (study_workers.py), or with `isolated` each run in a process of its own."""
     os.makedirs(root, exist_ok=True)
     rows, todo = {}, []
     for i, s in enumerate(specs):
@@ -206,12 +237,14 @@ def run_matrix(specs, root, workers=None, threads=1, retry_failed=False, dask=No
                 for n, fut in enumerate(as_completed(futures), 1):
                     rows[futures[fut]] = fut.result()
                     progress.update(n, n)
-        else:
+        elif isolated:
             with cf.ThreadPoolExecutor(workers or default_workers(threads)) as pool:
                 futures = {pool.submit(run_one, specs[i], root, threads, timeout): i for i in todo}
                 for n, fut in enumerate(cf.as_completed(futures), 1):
                     rows[futures[fut]] = fut.result()
                     progress.update(n, n)
+        else:
+            run_warm(specs, todo, root, rows, workers or default_workers(threads), threads, timeout, progress)
         progress.close(len(todo), len(todo))
     ordered = [rows[i] for i in range(len(specs))]
     write_results(ordered, root)
@@ -334,10 +367,12 @@ def main(argv=None):
     p.add_argument("--dask", default=None, help="address of a Dask scheduler to hand the runs to")
     p.add_argument("--retry-failed", action="store_true", help="rerun runs recorded as failed")
     p.add_argument("--timeout", type=float, default=None, help="seconds one run may take")
+    p.add_argument("--isolated", action="store_true", help="each run in a process of its own (default: warm "
+                   "workers that keep the kernels they compiled for the next runs of a scheme)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     rows = run_matrix(build_matrix(args.matrix), args.out, args.workers, args.threads, args.retry_failed,
-                      args.dask, args.quiet, args.timeout)
+                      args.dask, args.quiet, args.timeout, args.isolated)
     bad = [r for r in rows if r["status"] == "failed"]
     if not args.quiet:
         print(f"study: {len(rows)} runs in {args.out}/results.csv; {len(bad)} failed", file=sys.stderr)
