@@ -1,5 +1,7 @@
 """Ctrl-C at any moment of a scene run: exit code 130, one line on stderr, and a summary.json
-saying ``status: interrupted`` in the run's folder.
+saying ``status: interrupted`` in the run's folder. SIGTERM (a batch scheduler's stop, a study
+worker's timeout) is answered the same way, with exit code 143 and the reason "terminated
+(SIGTERM)".
 
 A scene script installs the handler as its first statement, before Taichi is imported:
 Taichi swallows a KeyboardInterrupt in places (a bare ``except:`` while it decorates kernels),
@@ -24,6 +26,10 @@ import threading
 from . import outputs
 
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM: a batch scheduler's stop, a study's timeout
+# the signals a run answers cleanly: the word of its one line on stderr, the reason in its summary
+SIGNALS = {signal.SIGINT: ("interrupted", "interrupted by the user"),
+           signal.SIGTERM: ("terminated", "terminated (SIGTERM)")}
 _current = None
 
 
@@ -38,22 +44,41 @@ class RunInterrupts:
         self.in_loop = False
         self.finishing = False
         self.received = False
-        self.previous = None
+        self.signum = signal.SIGINT   # the signal that came
+        self.previous = {}
 
     # -------------------------------------------------------------- handler
     def install(self):
         # an inherited SIG_IGN (a background job, nohup) is respected: such a run is not for Ctrl-C
-        if (threading.current_thread() is threading.main_thread()
-                and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN):
-            self.previous = signal.signal(signal.SIGINT, self._handler)
+        if threading.current_thread() is threading.main_thread():
+            for sig in SIGNALS:
+                if signal.getsignal(sig) is not signal.SIG_IGN:
+                    self.previous[sig] = signal.signal(sig, self._handler)
         return self
 
     def restore(self):
-        if self.previous is not None and threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGINT, self.previous)
-            self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            for sig, previous in self.previous.items():
+                signal.signal(sig, previous)
+            self.previous = {}
+
+    @property
+    def word(self):
+        """'interrupted' (Ctrl-C) or 'terminated' (SIGTERM)."""
+        return SIGNALS[self.signum][0]
+
+    @property
+    def reason(self):
+        """What the summary says of the stop: 'interrupted by the user' or 'terminated (SIGTERM)'."""
+        return SIGNALS[self.signum][1]
+
+    @property
+    def exit_code(self):
+        return EXIT_TERMINATED if self.signum == signal.SIGTERM else EXIT_INTERRUPTED
 
     def _handler(self, signum, frame):
+        if not self.received:
+            self.signum = signum
         self.received = True
         if self.finishing:   # the loop is ending or the final summary is being written: let it
             return
@@ -97,7 +122,7 @@ class RunInterrupts:
                 outputs.clear_run_outputs(out)
             summary = dict(self.summary)
             summary.update({"status": "interrupted", "stable": None, "steps": 0, "time_reached": 0.0,
-                            "snapshots": 0, "reason": f"interrupted by the user during {self.phase}"})
+                            "snapshots": 0, "reason": f"{self.reason} during {self.phase}"})
             path = os.path.join(out, "summary.json")
             tmp = f"{path}.tmp{os.getpid()}"
             with open(tmp, "w") as f:
@@ -107,11 +132,11 @@ class RunInterrupts:
         except Exception as e:  # say so, but still stop
             where = f"nowhere ({type(e).__name__}: {e})"
         try:
-            sys.stderr.write(f"{self.prog}: interrupted during {self.phase}; "
+            sys.stderr.write(f"{self.prog}: {self.word} during {self.phase}; "
                              f"nothing computed yet, summary.json in {where}\n")
             sys.stderr.flush()
         finally:
-            os._exit(EXIT_INTERRUPTED)
+            os._exit(self.exit_code)
 
 
 def install(scene_name, argv=None):

@@ -176,7 +176,7 @@ def _run(scene, argv, ctx):
             ctx.check()
             progress.close(solver.time, solver.steps)
     except KeyboardInterrupt:
-        status, reason = "interrupted", "interrupted by the user"
+        status, reason = "interrupted", ctx.reason
         if session is not None:  # Taichi may have stopped mid-call: the solver is not trusted again
             session.discard(solver)
     except Exception as e:  # keep what was written; say what happened in one line
@@ -221,9 +221,9 @@ def _run(scene, argv, ctx):
               f"{len(writer.entries)} snapshots kept in {writer.h5_path}", file=sys.stderr)
         return EXIT_UNSTABLE
     if status == "interrupted":
-        print(f"{prog}: interrupted at t = {solver.time:.6g} s; {len(writer.entries)} snapshots kept",
+        print(f"{prog}: {ctx.word} at t = {solver.time:.6g} s; {len(writer.entries)} snapshots kept",
               file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return ctx.exit_code
     if status == "error":
         print(f"{prog}: error: {reason} (traceback in {args.out}/error.log)", file=sys.stderr)
         return EXIT_ERROR

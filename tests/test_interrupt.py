@@ -1,6 +1,6 @@
 """Ctrl-C at any moment of a run (importing Taichi, compiling, in the time loop): exit 130, one
 line on stderr, a summary.json that says "interrupted" and does not claim stability, and a
-readable particles.h5 when the loop had started.
+readable particles.h5 when the loop had started. SIGTERM the same, with exit 143.
 
 Every child starts with the default SIGINT handling (a test runner started as a background job
 hands down SIGINT ignored) in a session of its own, and is killed, pass or fail."""
@@ -41,18 +41,28 @@ def scene_process(argv):
             proc.communicate(timeout=30)
 
 
-def _assert_interrupted_cleanly(proc, out, timeout=60):
+def _assert_interrupted_cleanly(proc, out, timeout=60, code=130, word="interrupted"):
     t0 = time.time()
     _, err = proc.communicate(timeout=timeout)
     assert time.time() - t0 < timeout
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "interrupted" in lines[0], err
+    assert len(lines) == 1 and word in lines[0], err
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "interrupted" and s["stable"] is not True and "interrupted" in s["reason"]
+    assert s["status"] == "interrupted" and s["stable"] is not True and word in s["reason"]
     assert s["scene"] == "jet_impact" and s["time_reached"] < 5
     return s, lines[0]
+
+
+def test_sigterm_during_start_up(tmp_path):
+    out = tmp_path / "early"
+    with scene_process(LONG_JETS + ["--out", str(out)]) as proc:
+        time.sleep(0.5)
+        assert proc.poll() is None, proc.stderr.read()
+        proc.send_signal(signal.SIGTERM)
+        s, line = _assert_interrupted_cleanly(proc, out, code=143, word="terminated")
+    assert s["reason"].startswith("terminated (SIGTERM)")
 
 
 @pytest.mark.parametrize("delay", [0.15, 0.5, 1.0, 1.8])
@@ -71,7 +81,9 @@ def test_ctrl_c_during_start_up(tmp_path, delay):
     assert not any(".tmp" in name for name in os.listdir(out))
 
 
-def test_ctrl_c_keeps_snapshots(tmp_path):
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"),
+                                             (signal.SIGTERM, 143, "terminated")])
+def test_ctrl_c_and_sigterm_keep_snapshots(tmp_path, sig, code, word):
     out = tmp_path / "interrupted"
     with scene_process(LONG_JETS + ["--out", str(out)]) as proc:
         xmf = out / "particles.xmf"
@@ -81,8 +93,8 @@ def test_ctrl_c_keeps_snapshots(tmp_path):
                 break
             time.sleep(0.2)
         assert proc.poll() is None, proc.stderr.read()
-        proc.send_signal(signal.SIGINT)
-        s, line = _assert_interrupted_cleanly(proc, out)
+        proc.send_signal(sig)
+        s, line = _assert_interrupted_cleanly(proc, out, code=code, word=word)
     assert "snapshots kept" in line
     with h5py.File(out / "particles.h5", "r") as f:
         snaps = sorted(f["snapshots"])

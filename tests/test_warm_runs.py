@@ -146,8 +146,11 @@ def test_a_worker_that_overruns_or_dies_fails_that_run_alone(tmp_path):
     long_run = ["--dp", "0.04", "--t-end", "100", "--quiet", "--no-pictures", "--out", out]
     with open(tmp_path / "workers.log", "a") as log:
         worker = study_workers.Worker(log)
-        assert worker.run("poiseuille", long_run, timeout=1.0) == (-1, "timed out after 1.0 s")
+        assert worker.run("poiseuille", long_run, timeout=6.0) == (-1, "timed out after 6.0 s")
         assert not worker.alive
+        # stopped by SIGTERM: a run in its loop by then keeps its summary (and snapshots)
+        summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+        assert summary["status"] == "interrupted" and summary["reason"].startswith("terminated (SIGTERM)")
         worker = study_workers.Worker(log)
         killer = subprocess.Popen(["sh", "-c", f"sleep 1; kill -9 {worker.proc.pid}"])
         code, reason = worker.run("poiseuille", long_run, timeout=120)

@@ -11,7 +11,9 @@ JSON job a line on stdin ({"scene", "argv": the scene script's arguments}) and a
 JSON line ({"code": exit code, "reason": the run's last stderr line}) on its original stdout;
 whatever a run prints goes to the worker's log (its stderr, `workers.log` of the study: a line
 `== worker PID: scene argv` before each run). A worker that dies or overruns the
-timeout fails its run alone: the next run gets a new worker. A free worker takes first a waiting
+timeout fails its run alone (an overrun is stopped by SIGTERM, so that the run keeps its
+snapshots and summary, and killed if it has not ended TERM_GRACE s later): the next run gets a
+new worker. A free worker takes first a waiting
 run of its last run's scheme (`scheme_of`), else the next run in the given order of a scheme that
 no other worker is running (those are left to that worker).
 """
@@ -29,6 +31,8 @@ import time
 import traceback
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+TERM_GRACE = 20.0  # [s] a timed-out run has to end after SIGTERM before it is killed
 
 # spec keys that only change run-time values (or the outputs), not what a worker compiles
 RUN_TIME_KEYS = ("eta", "c0", "cfl", "pictures", "snapshots", "groups")
@@ -60,7 +64,10 @@ class Worker:
             self.proc.stdin.write(json.dumps({"scene": scene, "argv": argv}) + "\n")
             self.proc.stdin.flush()
             ready, _, _ = select.select([self.proc.stdout], [], [], timeout)
-            if not ready:
+            if not ready:  # SIGTERM: the run ends as it would at Ctrl-C, its summary and snapshots kept
+                self.proc.terminate()
+                if select.select([self.proc.stdout], [], [], TERM_GRACE)[0]:
+                    self.proc.stdout.readline()
                 self.stop(kill=True)
                 return -1, f"timed out after {timeout} s"
             line = self.proc.stdout.readline()
@@ -222,12 +229,15 @@ def serve():
     os.dup2(2, 1)  # what a run prints (Python or Taichi) goes to the log, never into the replies
     sys.path.insert(0, ROOT)
     from taichi_sph import warm
+    from taichi_sph.interrupt import EXIT_TERMINATED
     warm.enable()
     scenes = {}
     try:
         for line in sys.stdin:
             code, reason = _run_job(json.loads(line), scenes)
             replies.write(json.dumps({"code": code, "reason": reason}) + "\n")
+            if code == EXIT_TERMINATED:  # SIGTERM came to this worker: it ends with its run
+                return code
     except KeyboardInterrupt:  # Ctrl-C on the study while this worker waits: end quietly
         return 130
     return 0
