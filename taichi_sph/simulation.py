@@ -29,6 +29,7 @@ from .progress import Progress
 EXIT_UNSTABLE = 3
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = interrupt.EXIT_INTERRUPTED
+EXIT_TERMINATED = interrupt.EXIT_TERMINATED
 
 
 def parse(scene, argv=None):
