@@ -20,21 +20,25 @@ XDMF_FIELDS = {"velocity": ("Vector", " 2", "Float", 8), "density": ("Scalar", "
                "id": ("Scalar", "", "Int", 4), **OPTIONAL_FIELDS}
 
 
+DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # those a scene run answers (interrupt.py)
+
+
 @contextlib.contextmanager
 def interrupts_deferred():
-    """Holds SIGINT back for the duration of the block, then re-delivers it to the handler
-    that was installed before (taichi_sph/interrupt.py's in a scene run)."""
+    """Holds SIGINT and SIGTERM back for the duration of the block, then re-delivers the first
+    that came to the handler installed before (taichi_sph/interrupt.py's in a scene run)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     received = []
-    previous = signal.signal(signal.SIGINT, lambda s, f: received.append(s))
+    previous = {sig: signal.signal(sig, lambda s, f: received.append(s)) for sig in DEFERRED_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         if received:
-            signal.raise_signal(signal.SIGINT)
+            signal.raise_signal(received[0])
 
 
 @contextlib.contextmanager

@@ -131,3 +131,18 @@ def test_an_ignored_sigint_stays_ignored():
         ctx.restore()
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_inside_a_deferred_block_comes_after_it(sig):
+    """A snapshot (HDF5 group and its entry, a picture) is written whole: the signal waits."""
+    from taichi_sph import io
+    seen = []
+    previous = signal.signal(sig, lambda s, f: seen.append(("handler", s)))
+    try:
+        with io.interrupts_deferred():
+            signal.raise_signal(sig)
+            seen.append("block ends")
+        assert seen == ["block ends", ("handler", sig)]
+    finally:
+        signal.signal(sig, previous)
