@@ -60,8 +60,9 @@ class Poiseuille:
                               f"model holds up to {self.max_mach:g} (use --c0 >= {self.u_max / self.max_mach:g})")
         support = SUPPORT_FACTOR * args.h_factor * args.dp
         if self.length < 2 * support:
-            raise ConfigError(f"--dp {args.dp:g}: the periodic length {self.length:g} m must hold two "
-                              f"kernel supports ({2 * support:g} m)")
+            raise ConfigError(f"--dp {args.dp:g} with --h-factor {args.h_factor:g}: the periodic length "
+                              f"{self.length:g} m must hold two kernel supports (4 h = {2 * support:g} m); use "
+                              f"--h-factor <= {self.length / (2 * SUPPORT_FACTOR * args.dp):.4g} or a smaller --dp")
 
     def build(self, args):
         dp = args.dp

@@ -25,6 +25,8 @@ BAD_POISEUILLE = [
     (["--c0", "1e300"], "steps (at most 1e+08)"),
     (["--snapshot-every", "1e-300"], "at most 10000 are written"),
     (["--threads", "100000"], "--threads must be from 1 to 1024"),
+    (["--dp", "0.04", "--h-factor", "3"], "with --h-factor 3: the periodic length 0.4 m must hold two kernel "
+                                          "supports (4 h = 0.48 m); use --h-factor <= 2.5"),
 ]
 
 
