@@ -58,6 +58,11 @@ class JetImpact:
         offset = getattr(args, "offset", 0.0)
         if not (math.isfinite(offset) and 0.0 <= offset < 1.0):
             raise ConfigError(f"--offset {offset:g} must be in [0, 1): at 1 the jets' edges only touch")
+        rows = int(round(self.width / args.dp))
+        if (1.0 - offset) * rows < 1.0:  # the jets' y-ranges overlap by (1 - F) rows dp
+            raise ConfigError(f"--offset {offset:g} with --dp {args.dp:g}: the jets ({rows} rows) would overlap by "
+                              f"{(1.0 - offset) * rows:.2g} of a row and pass each other; use --offset <= "
+                              f"{1.0 - 1.0 / rows:.4g}")
 
     def build(self, args):
         dp, u = args.dp, args.speed

@@ -68,6 +68,7 @@ def test_unwritable_output_folder_is_refused(tmp_path):
     (["--offset", "1"], "--offset 1 must be in [0, 1)"),
     (["--offset", "-0.2"], "--offset -0.2 must be in [0, 1)"),
     (["--offset", "nan"], "must be in [0, 1)"),
+    (["--offset", "0.999"], "--offset 0.999 with --dp 0.01: the jets (67 rows) would overlap by 0.067 of a row"),
 ])
 def test_jet_refuses_bad_input(tmp_path, argv, expected):
     out = tmp_path / "out"
