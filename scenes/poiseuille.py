@@ -62,7 +62,8 @@ class Poiseuille:
         if self.length < 2 * support:
             raise ConfigError(f"--dp {args.dp:g} with --h-factor {args.h_factor:g}: the periodic length "
                               f"{self.length:g} m must hold two kernel supports (4 h = {2 * support:g} m); use "
-                              f"--h-factor <= {self.length / (2 * SUPPORT_FACTOR * args.dp):.4g} or a smaller --dp")
+                              f"--h-factor <= {math.floor(1e3 * self.length / (2 * SUPPORT_FACTOR * args.dp)) / 1e3:g} or a "
+                              "smaller --dp")
 
     def build(self, args):
         dp = args.dp

@@ -46,8 +46,8 @@ def common_parser(prog, description, defaults):
     """Parser with the common flags; `defaults` holds the scene's dp, t_end, c0, snapshot_every."""
     p = OneLineParser(prog=prog, description=description, formatter_class=HelpFormatter,
                       epilog="The scheme, the scenes and the output files: docs/scheme.md. Exit codes: "
-                             "0 done, 2 bad input, 3 unstable (snapshots kept), 130 interrupted (Ctrl-C), 143 terminated "
-                             "(SIGTERM; snapshots kept as at Ctrl-C).")
+                             "0 done, 1 error (error.log), 2 bad input, 3 unstable (snapshots kept), 130 interrupted "
+                             "(Ctrl-C), 143 terminated (SIGTERM; snapshots kept as at Ctrl-C).")
     p.add_argument("--dp", type=_number, default=defaults["dp"], help="particle spacing [m]")
     p.add_argument("--t-end", type=_number, default=defaults["t_end"], help="physical end time [s], > 0")
     p.add_argument("--beta", default="new", help=f"beta velocity: {', '.join(BETA_KINDS)} (paper eqs 5, 6)")

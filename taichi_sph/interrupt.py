@@ -112,7 +112,7 @@ class RunInterrupts:
         return out
 
     def exit_now(self):
-        """Writes the start-up summary and ends the process with exit code 130."""
+        """Writes the start-up summary and ends the process with exit code 130 (143 for SIGTERM)."""
         where = "nowhere"
         try:
             out = self.out_dir

@@ -177,10 +177,12 @@ def _run(scene, argv, ctx):
             ctx.check()
             progress.close(solver.time, solver.steps)
     except KeyboardInterrupt:
+        ctx.finish()  # from here a second signal is only noted
         status, reason = "interrupted", ctx.reason
         if session is not None:  # Taichi may have stopped mid-call: the solver is not trusted again
             session.discard(solver)
     except Exception as e:  # keep what was written; say what happened in one line
+        ctx.finish()  # a signal while error.log is written must not cut it short
         status, reason = "error", f"{type(e).__name__}: {e}"
         if session is not None:
             session.discard(solver)

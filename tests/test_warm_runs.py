@@ -3,9 +3,11 @@ its scheme runs bitwise the run a new solver in a process of its own does, and t
 workers give the isolated runs' results."""
 import json
 import os
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import h5py
 import numpy as np
@@ -156,13 +158,18 @@ def test_a_worker_that_overruns_or_dies_fails_that_run_alone(tmp_path):
         code, reason = worker.run("poiseuille", long_run, timeout=120)
         killer.wait()
         assert code == -9 and reason == "the study worker ended during this run (exit code -9)"
+        worker = study_workers.Worker(log)  # SIGTERM from outside: the run ends as at Ctrl-C, the worker with it
+        killer = subprocess.Popen(["sh", "-c", f"sleep 4; kill -TERM {worker.proc.pid}"])
+        code, reason = worker.run("poiseuille", long_run, timeout=120)
+        killer.wait()
+        assert code == 143 and not worker.alive
         worker = study_workers.Worker(log)
         short = ["--dp", "0.04", "--t-end", "0.002", "--quiet", "--no-pictures", "--out", out]
         assert worker.run("poiseuille", short, timeout=120) == (0, None)
         assert json.loads((tmp_path / "run" / "summary.json").read_text())["status"] == "completed"
         worker.stop()
         assert worker.proc.returncode == 0
-    assert (tmp_path / "workers.log").read_text().count("== worker ") == 3  # the killed runs' too
+    assert (tmp_path / "workers.log").read_text().count("== worker ") == 4  # the killed runs' too
 
 
 def test_free_workers_take_their_last_runs_scheme_first():
@@ -176,3 +183,60 @@ def test_free_workers_take_their_last_runs_scheme_first():
     assert study_workers._take(pending, None, {study_workers.scheme_of(b)}) == 1
     assert study_workers._take(pending[:1], None, {study_workers.scheme_of(b)}) == 0
     assert study_workers.scheme_of(dict(a, muscl=True)) != study_workers.scheme_of(a)
+
+
+def test_an_interrupted_run_is_not_a_failure_and_runs_again_on_resume(tmp_path):
+    s = study.spec("poiseuille", 0.04, "new", t_end=0.005)
+    folder = tmp_path / study.run_id(s)
+    folder.mkdir()
+    (folder / "summary.json").write_text(json.dumps({"status": "interrupted", "reason": "terminated (SIGTERM)"}))
+    for code in (130, 143):
+        assert study.recorded(s, str(tmp_path), code, None, 1.0)["status"] == "interrupted"
+        assert not (folder / "failure.json").exists() and study.finished_result(str(folder)) is None
+    row = study.recorded(s, str(tmp_path), -1, "timed out after 5 s", 5.0)  # a timeout is a failure
+    assert row["status"] == "failed" and row["reason"] == "timed out after 5 s"
+    assert (folder / "failure.json").exists()
+
+
+STUDY_SCRIPT = textwrap.dedent("""
+    import sys
+    sys.path.insert(0, {tools!r})
+    import study
+    s = study.spec("poiseuille", 0.04, "new", t_end=100.0)
+    study.run_matrix([s], sys.argv[1], workers=1, quiet=True)
+""")
+
+
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+# SIGTERM to the study alone (`kill PID`, a container's stop); Ctrl-C to its whole process group (a terminal)
+@pytest.mark.parametrize("sig, group, reason", [(signal.SIGTERM, False, "terminated (SIGTERM)"),
+                                                (signal.SIGINT, True, "interrupted by the user")])
+def test_a_stopped_study_ends_its_runs_cleanly_and_leaves_no_worker(tmp_path, sig, group, reason):
+    root = tmp_path / "study"
+    proc = subprocess.Popen([sys.executable, "-c", STUDY_SCRIPT.format(tools=os.path.join(ROOT, "tools")), str(root)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint, start_new_session=True)
+    try:
+        xmf = root / study.run_id(study.spec("poiseuille", 0.04, "new", t_end=100.0)) / "particles.xmf"
+        deadline = time.time() + 120
+        while time.time() < deadline and not xmf.exists():
+            time.sleep(0.2)
+        assert xmf.exists(), proc.stderr.read() if proc.poll() is not None else "no snapshot"
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
+        proc.communicate(timeout=90)
+        log = (root / "workers.log").read_text()
+        pid = int(log.split("== worker ")[1].split(":")[0])
+        summary = json.loads((xmf.parent / "summary.json").read_text())
+        assert summary["status"] == "interrupted" and summary["reason"] == reason
+        assert not (xmf.parent / "failure.json").exists()
+        with pytest.raises(ProcessLookupError):  # the worker is gone too
+            os.kill(pid, 0)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

@@ -27,6 +27,7 @@ from taichi_sph.progress import Progress  # noqa: E402
 from study_workers import run_pool  # noqa: E402
 
 FINISHED = ("completed", "unstable")
+INTERRUPTED_CODES = (130, 143)  # a scene run's exit at Ctrl-C, SIGTERM (taichi_sph/interrupt.py)
 RUN_KEYS = ("scene", "dp", "t_end", "beta", "eta", "muscl", "integrator", "shifting", "c0", "speed", "offset", "cfl",
             "pictures", "beta_stats", "snapshots")
 # the stability diagnostics of summary.json's "diagnostics" block, copied into the rows
@@ -131,10 +132,14 @@ def run_one(s, root, threads=1, timeout=None):
 
 def recorded(s, root, code, reason, seconds):
     """The result row of a run that ended with exit code `code` (reason: its last stderr line),
-    with failure.json written for a run that left no finished summary."""
+    with failure.json written for a run that left no finished summary. A run stopped by Ctrl-C or
+    SIGTERM (exit 130, 143, its summary saying interrupted) gets no failure.json: a resumed
+    study runs it again (a timed-out one, exit -1, is a failure)."""
     out_dir = os.path.join(root, run_id(s))
     summary = _read_json(os.path.join(out_dir, "summary.json"))
-    if summary is None or summary.get("status") not in FINISHED:
+    if summary is not None and summary.get("status") == "interrupted" and code in INTERRUPTED_CODES:
+        summary["exit_code"] = code
+    elif summary is None or summary.get("status") not in FINISHED:
         summary = {"status": "failed", "stable": None, "exit_code": code,
                    "reason": reason or f"exit code {code}", "wall_seconds": seconds}
         with open(os.path.join(out_dir, "failure.json"), "w") as f:

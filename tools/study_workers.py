@@ -24,6 +24,7 @@ import io
 import json
 import os
 import select
+import signal
 import subprocess
 import sys
 import threading
@@ -31,6 +32,8 @@ import time
 import traceback
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+from taichi_sph.interrupt import EXIT_TERMINATED  # noqa: E402 - standard library only
 
 TERM_GRACE = 20.0  # [s] a timed-out run has to end after SIGTERM before it is killed
 
@@ -77,6 +80,10 @@ class Worker:
             code = self.proc.wait()
             return code if code else -1, f"the study worker ended during this run (exit code {code})"
         reply = json.loads(line)
+        if reply["code"] == EXIT_TERMINATED:  # SIGTERM reached the worker: it ends with this run
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self.proc.wait(timeout=TERM_GRACE)
+            self.stop(kill=True)
         return reply["code"], reply["reason"]
 
     def stop(self, kill=False):
@@ -118,7 +125,13 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
     errors = []   # exceptions of done(), raised again once the threads are stopped
     log = open(log_path, "a") if log_path else subprocess.DEVNULL
 
-    def serve_one_worker():
+    def serve_one_worker(finished):
+        try:
+            serve_runs()
+        finally:
+            finished.set()
+
+    def serve_runs():
         worker = None
         while not stopping.is_set():
             me = threading.get_ident()
@@ -149,30 +162,45 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
         if worker is not None:
             worker.stop()
 
-    pool = [threading.Thread(target=serve_one_worker, daemon=True) for _ in range(max(1, min(workers, len(jobs))))]
+    # the threads' own "finished" events: after a KeyboardInterrupt cut a join short, Python 3.11
+    # reports the thread as ended while it still runs
+    finished = [threading.Event() for _ in range(max(1, min(workers, len(jobs))))]
+    pool = [threading.Thread(target=serve_one_worker, args=(f,), daemon=True) for f in finished]
+    terminated = []
+    on_term = None
+    if threading.current_thread() is threading.main_thread():  # SIGTERM to the study: its runs end as at Ctrl-C
+        on_term = signal.signal(signal.SIGTERM, lambda signum, frame: terminated.append(signum) or _interrupt())
     try:
         for t in pool:
             t.start()
-        for t in pool:
-            while t.is_alive():
-                t.join(0.2)
+        for f in finished:
+            while not f.wait(0.2):
+                pass
     except KeyboardInterrupt:
         stopping.set()
-        for w in live:  # each ends after its run, which the same Ctrl-C ends
+        for w in live:  # each ends after its run, which the same Ctrl-C ends (SIGTERM: sent on)
             with contextlib.suppress(OSError, ValueError):
+                if terminated and w.alive:
+                    w.proc.terminate()
                 w.proc.stdin.close()
         deadline = time.perf_counter() + 60
-        for t in pool:
-            t.join(max(0.0, deadline - time.perf_counter()))
+        for f in finished:
+            f.wait(max(0.0, deadline - time.perf_counter()))
         for w in live:  # a worker the interrupt did not reach (Ctrl-C to this process alone)
             if w.alive:
                 w.stop(kill=True)
         raise
     finally:
+        if on_term is not None:
+            signal.signal(signal.SIGTERM, on_term)
         if log is not subprocess.DEVNULL:
             log.close()
     if errors:
         raise errors[0]
+
+
+def _interrupt():
+    raise KeyboardInterrupt
 
 
 # ------------------------------------------------------------------ the worker's side
@@ -227,9 +255,7 @@ def _run_job(job, scenes):
 def serve():
     replies = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)  # what a run prints (Python or Taichi) goes to the log, never into the replies
-    sys.path.insert(0, ROOT)
     from taichi_sph import warm
-    from taichi_sph.interrupt import EXIT_TERMINATED
     warm.enable()
     scenes = {}
     try:
