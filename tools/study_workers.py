@@ -115,7 +115,8 @@ def _take(pending, scheme, busy=()):
 def run_pool(jobs, workers, done, timeout=None, log_path=None):
     """Runs `jobs` [(tag, spec, scene argv)] on `workers` warm workers, in about that order;
     done(tag, code, reason, seconds) is called for each, from the worker's thread. A KeyboardInterrupt
-    stops the dispatch: each worker ends after its run (which the interrupt ends too)."""
+    (or SIGTERM, sent on to the workers) stops the dispatch: each worker ends after its run, which
+    the signal ends too."""
     pending = [(tag, s) for tag, s, _ in jobs]
     argvs = {tag: argv for tag, _, argv in jobs}
     lock = threading.Lock()
@@ -167,9 +168,14 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
     finished = [threading.Event() for _ in range(max(1, min(workers, len(jobs))))]
     pool = [threading.Thread(target=serve_one_worker, args=(f,), daemon=True) for f in finished]
     terminated = []
+
+    def on_sigterm(signum, frame):  # SIGTERM to the study: its runs end as at Ctrl-C
+        terminated.append(signum)
+        raise KeyboardInterrupt
+
     on_term = None
-    if threading.current_thread() is threading.main_thread():  # SIGTERM to the study: its runs end as at Ctrl-C
-        on_term = signal.signal(signal.SIGTERM, lambda signum, frame: terminated.append(signum) or _interrupt())
+    if threading.current_thread() is threading.main_thread():
+        on_term = signal.signal(signal.SIGTERM, on_sigterm)
     try:
         for t in pool:
             t.start()
@@ -197,10 +203,6 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
             log.close()
     if errors:
         raise errors[0]
-
-
-def _interrupt():
-    raise KeyboardInterrupt
 
 
 # ------------------------------------------------------------------ the worker's side
