@@ -152,8 +152,7 @@ class NeighbourhoodProbe:
     def measure(self):
         """{nearest, p_avg, p, div_r, offset}: numpy f64 arrays in the solver's current order
         (offset: distance from the particle to the kernel-weighted centroid of its neighbours)."""
-        dtype = np.float32 if self.solver.particles.rho.dtype == ti.f32 else np.float64
-        out = np.empty((self.solver.n, len(PROBE_FIGURES)), dtype)
+        out = np.empty((self.solver.n, len(PROBE_FIGURES)), self.solver.particles.host_float)
         self._measure(out)
         return {k: out[:, c].astype(np.float64) for c, k in enumerate(PROBE_FIGURES)}
 

@@ -183,7 +183,6 @@ class FreeSurface:
     def fields(self):
         """{free_surface (i32: 0 interior, 1 near, 2 surface), position_divergence (f64)} in the
         solver's current particle order, computed now from the current positions."""
-        dtype = np.float32 if self.div_r.dtype == ti.f32 else np.float64
-        surface, div_r = np.empty(self.s.n, np.int32), np.empty(self.s.n, dtype)
+        surface, div_r = np.empty(self.s.n, np.int32), np.empty(self.s.n, self.s.particles.host_float)
         self._detect(surface, div_r)
         return {"free_surface": surface, "position_divergence": div_r.astype(np.float64)}

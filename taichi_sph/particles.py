@@ -46,11 +46,16 @@ class Particles:
             self.grad_v = ti.Matrix.field(2, 2, float, self.n)
             self.correction = ti.Matrix.field(2, 2, float, self.n)
 
+    @property
+    def host_float(self):
+        """The numpy float type of the fields' precision (host copies in and out)."""
+        return np.float32 if self.rho.dtype == ti.f32 else np.float64
+
     def load(self, x, v, rho, kind):
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.n, 2):
             raise ValueError(f"expected {self.n} positions, got {x.shape}")
-        dtype = np.float32 if self.rho.dtype == ti.f32 else np.float64
+        dtype = self.host_float
         self._load(np.ascontiguousarray(x, dtype=dtype), np.ascontiguousarray(v, dtype=dtype),
                    np.ascontiguousarray(rho, dtype=dtype), np.ascontiguousarray(kind, dtype=np.int32))
 
@@ -74,7 +79,7 @@ class Particles:
     def to_numpy(self):
         """Host copy for output (never called inside the time loop except for output), in the
         fields' precision."""
-        dtype = np.float32 if self.rho.dtype == ti.f32 else np.float64
+        dtype = self.host_float
         out = {"position": np.empty((self.n, 2), dtype), "velocity": np.empty((self.n, 2), dtype),
                "density": np.empty(self.n, dtype), "pressure": np.empty(self.n, dtype),
                "kind": np.empty(self.n, np.int32), "id": np.empty(self.n, np.int32)}

@@ -1,4 +1,4 @@
-"""Warm runs: one process runs run after run with Taichi initialised once, and keeps the last
+"""Warm runs: one process runs run after run, Python and Taichi started once, and keeps the last
 run's solver, so that a run of the same scheme and geometry (Solver.compile_key: the same config
 but for c0, rho0, eta, nu, CFL, body force, wall velocity, density band) starts at once on that
 solver restarted, with no kernel to compile or load. A study's workers run so
