@@ -11,7 +11,7 @@ import time
 import numpy as np
 import taichi as ti
 
-from . import integrators
+from . import frontend_cache, integrators
 from .free_surface import FreeSurface
 from .shifting import Shifting
 from .config import SolverConfig
@@ -27,6 +27,7 @@ from .run_parameters import CONFIG_FIELDS, RunParameters
 class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
     def __init__(self, cfg: SolverConfig, x, v, rho, kind):
         self.cfg = cfg.validate()
+        frontend_cache.enable()  # Taichi's frontend memoised: most of a cached scheme's compiling
         self.collect_beta = bool(cfg.collect_beta_stats)  # compile-time switch of the force loops
         self._make_accumulators()
         kind = np.asarray(kind, dtype=np.int32)

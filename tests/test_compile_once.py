@@ -22,8 +22,8 @@ def _kernels(cache):
     return {f for f in os.listdir(cache) if f.endswith(".tic")} if os.path.isdir(cache) else set()
 
 
-def _poiseuille(out, cache, *numbers):
-    env = dict(os.environ, TI_OFFLINE_CACHE="1", TI_OFFLINE_CACHE_FILE_PATH=str(cache))
+def _poiseuille(out, cache, *numbers, env=None):
+    env = dict(os.environ, TI_OFFLINE_CACHE="1", TI_OFFLINE_CACHE_FILE_PATH=str(cache), **(env or {}))
     proc = subprocess.run([sys.executable, "scenes/poiseuille.py", *SCHEME, "--out", str(out), *numbers],
                           cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr

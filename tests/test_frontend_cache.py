@@ -1,0 +1,71 @@
+"""The memoised frontend steps (taichi_sph/frontend_cache.py) return exactly what Taichi's own
+functions return, so the compiled kernels and their offline-cache keys do not change."""
+import inspect
+import textwrap
+
+import numpy as np
+
+from taichi_sph import frontend_cache
+from test_compile_once import _kernels, _poiseuille
+
+
+def _muscl_solver_with_walls():
+    from taichi_sph.config import SolverConfig
+    from taichi_sph.particles import FLUID, WALL
+    from taichi_sph.solver import Solver
+    n = 10
+    x = np.stack(np.meshgrid(np.arange(n) * 0.1, np.arange(n) * 0.1), axis=-1).reshape(-1, 2) + 0.5
+    kind = np.where(x[:, 1] < 0.65, WALL, FLUID)
+    cfg = SolverConfig(dp=0.1, c0=10.0, domain_lo=(0.0, 0.0), domain_hi=(2.0, 2.0), beta="new", muscl=True,
+                       nu=1e-3, body_force=(0.5, 0.0), collect_beta_stats=True)
+    return Solver(cfg, x, np.zeros_like(x), np.full(n * n, 1000.0), kind)
+
+
+def test_every_position_text_is_taichi_own(monkeypatch):
+    """Every source-position text built while a MUSCL solver with walls compiles, memoised or
+    not, equals the one Taichi's get_pos_info builds; and the memo is used."""
+    from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
+    assert frontend_cache.enable()
+    memoised = ASTTransformerContext.get_pos_info
+    original = memoised.__wrapped__
+    seen, differ = [], []
+
+    def checked(self, node):
+        text = memoised(self, node)
+        seen.append(text)
+        if text != original(self, node):
+            differ.append((self.file, getattr(node, "lineno", None)))
+        return text
+    monkeypatch.setattr(ASTTransformerContext, "get_pos_info", checked)
+    solver = _muscl_solver_with_walls()
+    solver.initialize()
+    assert len(seen) > 1000  # the kernels were compiled here, through the memo
+    assert len(set(seen)) < len(seen)  # ti.funcs inlined at several call sites: the same texts again
+    assert differ == []
+
+
+def test_source_lines_and_fill_are_inspect_and_textwrap_own():
+    from taichi.lang import kernel_impl
+    assert frontend_cache.enable()
+    fn = _muscl_solver_with_walls
+    lines, start = kernel_impl.getsourcelines(fn)
+    assert (lines, start) == inspect.getsourcelines(fn)
+    lines.append("changed by a caller")  # each caller gets its own list
+    assert kernel_impl.getsourcelines(fn) == inspect.getsourcelines(fn)
+    assert kernel_impl.getsourcefile(fn) == inspect.getsourcefile(fn)
+    line = "\tx = y  +\tz   # a comment " + "w" * 100
+    for _ in range(2):  # computed, then memoised
+        assert kernel_impl.textwrap.fill(line, tabsize=4, width=9999) == textwrap.fill(line, tabsize=4, width=9999)
+        assert kernel_impl.textwrap.fill(line, width=30) == textwrap.fill(line, width=30)
+    assert kernel_impl.textwrap.dedent is textwrap.dedent
+
+
+def test_offline_cache_keys_are_unchanged(tmp_path):
+    """A scheme compiled without the memos, then run with them: every kernel comes from the
+    cache, so the memoised frontend built the very same IR."""
+    cache = tmp_path / "ticache"
+    _poiseuille(tmp_path / "a", cache, env={"TAICHI_SPH_FRONTEND_CACHE": "0"})
+    compiled = _kernels(cache)
+    assert len(compiled) >= 10
+    _poiseuille(tmp_path / "b", cache)
+    assert _kernels(cache) == compiled
