@@ -64,10 +64,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
                                    serial=self.serial_pairs, refreshed=cfg.muscl)
         # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
         self.prm = RunParameters(cfg)
-        # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
+        # compile-time: the scheme's switches (the beta form is a run parameter), and h (with dp, through cfg), which set the
         # neighbour grid and the particle count, compiled in anyway (run_parameters.py)
         self.h = cfg.h
-        self.beta_kind = cfg.beta
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
         self.viscous = cfg.nu > 0

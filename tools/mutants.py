@@ -76,9 +76,11 @@ MUTATIONS = (
     M("eq 6: condition reversed", "ti.select(u_l < u_r,", "ti.select(u_l > u_r,"),
     M("eq 6: Ma from the larger speed", "ti.min(u_l * u_l, u_r * u_r)", "ti.max(u_l * u_l, u_r * u_r)"),
     M("eta factor: solver ignores cfg.eta", "float(cfg.eta)", "3.0"),
+    M("beta switch: every run's code is c0's", "BETA_CODES[cfg.beta])", 'BETA_CODES["c0"])'),
+    M("beta switch: zhang's code selects new", "ti.select(code == BETA_ZHANG,", "ti.select(code == BETA_NEW,"),
     M("force path: U_l, U_r swapped in the beta call",
-      "riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])",
-      "riemann.beta_velocity(self.beta_kind, u_r, u_l, R.c0[None], R.eta[None], R.inv_c0_sq[None])"),
+      "riemann.beta_velocity(R.beta_code[None], u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])",
+      "riemann.beta_velocity(R.beta_code[None], u_r, u_l, R.c0[None], R.eta[None], R.inv_c0_sq[None])"),
     # MUSCL
     M("MUSCL: limiter removed (psi = 1)",
       "return ti.select(same_sign, prod / ti.select(same_sign, jump + slope, 1.0), 0.0)", "return 0.5 * slope"),
