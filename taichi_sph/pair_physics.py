@@ -73,13 +73,15 @@ class PairPhysics:
     @ti.func
     def _record_beta(self, acc: ti.template(), beta, r):
         """The pair's beta into the statistics, for a pair within the support only (the force
-        loops also see the lists' candidates up to the skin beyond it, which add nothing else)."""
+        loops also see the lists' candidates up to the skin beyond it, which add nothing else).
+        Branch-free: a branch in the pair loop stops its vectorisation (Poiseuille dp 0.01 first
+        order with the statistics ran 1.4-1.5x the time of the same run without them)."""
         if ti.static(self.collect_beta):
-            if r < self.support:
-                acc.lo = ti.min(acc.lo, beta)
-                acc.hi = ti.max(acc.hi, beta)
-                acc.total += beta
-                acc.count += 1
+            inside = r < self.support
+            acc.lo = ti.select(inside, ti.min(acc.lo, beta), acc.lo)
+            acc.hi = ti.select(inside, ti.max(acc.hi, beta), acc.hi)
+            acc.total += ti.select(inside, beta, 0.0)
+            acc.count += ti.select(inside, 1, 0)
 
     @ti.func
     def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):

@@ -147,8 +147,8 @@ MUTATIONS = (
       "            pass"),
     M("kernel: gradient factor not zero beyond the support (the pair loops see the skin)",
       "t = ti.max(1.0 - r * (0.5 / h), 0.0)", "t = ti.abs(1.0 - r * (0.5 / h))"),
-    M("beta statistics: the skin's candidates counted", "            if r < self.support:",
-      "            if r < 2.0 * self.support:"),
+    M("beta statistics: the skin's candidates counted", "            inside = r < self.support",
+      "            inside = r < 2.0 * self.support"),
     # particle shifting, fused into the step
     M("shifting: the step's shift left out", "                s._shift_particle(i, speed2)\n                s._finish_particle(i)\n        s._pack_reductions()\n\n    def advance_one(self, dt, rebuild):\n        self._stage",
       "                s._finish_particle(i)\n        s._pack_reductions()\n\n    def advance_one(self, dt, rebuild):\n        self._stage"),
