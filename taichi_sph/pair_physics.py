@@ -5,8 +5,10 @@ task(i, j, r_ij, r, acc), with r_ij = r_i - r_j, and reads the solver's fields (
 and self.dens are the stage states the loops see, see particle_kernels.py).
 
 With collect_beta (SolverConfig.collect_beta_stats, a compile-time switch) the force tasks
-record the beta of each pair's interface pressure, the very value eq. (2) used, into the
-accumulator's lo/hi/total/count (paper Fig. 2); off, the members and the code do not exist.
+`*_recording` record the beta of each pair's interface pressure, the very value eq. (2) used,
+into the accumulator's lo/hi/total/count (paper Fig. 2); the force loops run them only on the
+steps the solver records (Solver.recording_beta), the plain tasks otherwise. Off, the members
+and the code do not exist.
 """
 import taichi as ti
 
@@ -58,38 +60,49 @@ class PairPhysics:
 
     @ti.func
     def _zero_rate_acc(self):
-        acc = self.RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
-        if ti.static(self.collect_beta):
-            acc.lo, acc.hi, acc.total, acc.count = 1e30, -1e30, 0.0, 0
-        return acc
+        return self.RateAcc(a=ti.Vector.zero(float, 2), d=0.0)
 
     @ti.func
     def _zero_momentum_acc(self):
-        acc = self.MomentumAcc(a=ti.Vector.zero(float, 2))
-        if ti.static(self.collect_beta):
-            acc.lo, acc.hi, acc.total, acc.count = 1e30, -1e30, 0.0, 0
-        return acc
+        return self.MomentumAcc(a=ti.Vector.zero(float, 2))
+
+    @ti.func
+    def _zero_rate_recording_acc(self):
+        return self.RateRecordingAcc(a=ti.Vector.zero(float, 2), d=0.0, lo=1e30, hi=-1e30, total=0.0, count=0)
+
+    @ti.func
+    def _zero_momentum_recording_acc(self):
+        return self.MomentumRecordingAcc(a=ti.Vector.zero(float, 2), lo=1e30, hi=-1e30, total=0.0, count=0)
 
     @ti.func
     def _record_beta(self, acc: ti.template(), beta, r):
         """The pair's beta into the statistics, for a pair within the support only (the force
         loops also see the lists' candidates up to the skin beyond it, which add nothing else).
-        Branch-free: a branch in the pair loop stops its vectorisation (Poiseuille dp 0.01 first
-        order with the statistics ran 1.4-1.5x the time of the same run without them)."""
-        if ti.static(self.collect_beta):
-            inside = r < self.support
-            acc.lo = ti.select(inside, ti.min(acc.lo, beta), acc.lo)
-            acc.hi = ti.select(inside, ti.max(acc.hi, beta), acc.hi)
-            acc.total += ti.select(inside, beta, 0.0)
-            acc.count += ti.select(inside, 1, 0)
+        Branch-free (a branch in the pair loop stops its vectorisation); even so the min/max
+        reductions keep the loop from vectorising (the rates loop of Poiseuille dp 0.01 first
+        order 3.4x slower), hence the recording steps."""
+        inside = r < self.support
+        acc.lo = ti.select(inside, ti.min(acc.lo, beta), acc.lo)
+        acc.hi = ti.select(inside, ti.max(acc.hi, beta), acc.hi)
+        acc.total += ti.select(inside, beta, 0.0)
+        acc.count += ti.select(inside, 1, 0)
 
     @ti.func
-    def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
+    def _momentum_pair(self, i, j, r_ij, r, acc: ti.template()):
+        """Adds the pair's rho_i dv_i/dt to acc.a; returns its beta."""
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
         grad_w = kernel_gradient_factor(r, self.h) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
         acc.a += a
-        self._record_beta(acc, beta, r)
+        return beta
+
+    @ti.func
+    def _momentum_task(self, i, j, r_ij, r, acc: ti.template()):
+        self._momentum_pair(i, j, r_ij, r, acc)
+
+    @ti.func
+    def _momentum_task_recording(self, i, j, r_ij, r, acc: ti.template()):
+        self._record_beta(acc, self._momentum_pair(i, j, r_ij, r, acc), r)
 
     @ti.func
     def _continuity_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -98,15 +111,24 @@ class PairPhysics:
         acc += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, self.dens[i], self.dens[j])
 
     @ti.func
-    def _fused_task(self, i, j, r_ij, r, acc: ti.template()):
-        """Momentum and continuity of one pair from the same interface state."""
+    def _fused_pair(self, i, j, r_ij, r, acc: ti.template()):
+        """Momentum and continuity of one pair from the same interface state, added to acc.a
+        and acc.d; returns its beta."""
         e_ij, v_l, v_r, p_l, p_r = self._pair_states(i, j, r_ij, r)
         rho_i, rho_j = self.dens[i], self.dens[j]
         grad_w = kernel_gradient_factor(r, self.h) * r_ij
         a, beta = self._momentum_term(i, j, r_ij, r, grad_w, v_l, v_r, p_l, p_r, rho_i, rho_j)
         acc.a += a
         acc.d += self._continuity_term(i, grad_w, e_ij, v_l, v_r, p_l, p_r, rho_i, rho_j)
-        self._record_beta(acc, beta, r)
+        return beta
+
+    @ti.func
+    def _fused_task(self, i, j, r_ij, r, acc: ti.template()):
+        self._fused_pair(i, j, r_ij, r, acc)
+
+    @ti.func
+    def _fused_task_recording(self, i, j, r_ij, r, acc: ti.template()):
+        self._record_beta(acc, self._fused_pair(i, j, r_ij, r, acc), r)
 
     @ti.func
     def _gradient_task(self, i, j, r_ij, r, acc: ti.template()):

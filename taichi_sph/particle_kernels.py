@@ -32,12 +32,11 @@ class ParticleKernels(PairPhysics):
         vec, mat = ti.types.vector(2, float), ti.types.matrix(2, 2, float)
         self.GradAcc = ti.types.struct(moment=mat, grad_p=vec, grad_v=mat)
         self.WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=vec, vw=vec)
+        self.RateAcc = ti.types.struct(a=vec, d=float)
+        self.MomentumAcc = ti.types.struct(a=vec)
         if self.collect_beta:  # each pair's beta, recorded where the forces use it
-            self.RateAcc = ti.types.struct(a=vec, d=float, lo=float, hi=float, total=float, count=ti.i32)
-            self.MomentumAcc = ti.types.struct(a=vec, lo=float, hi=float, total=float, count=ti.i32)
-        else:
-            self.RateAcc = ti.types.struct(a=vec, d=float)
-            self.MomentumAcc = ti.types.struct(a=vec)
+            self.RateRecordingAcc = ti.types.struct(a=vec, d=float, lo=float, hi=float, total=float, count=ti.i32)
+            self.MomentumRecordingAcc = ti.types.struct(a=vec, lo=float, hi=float, total=float, count=ti.i32)
 
     # ------------------------------------------------------------ binning and EOS
     @ti.func
@@ -136,24 +135,74 @@ class ParticleKernels(PairPhysics):
     # ------------------------------------------------------------ rates (pair loops)
     @ti.func
     def _store_beta_stats(self, i, acc):
+        self.beta_stats[i] = ti.Vector([acc.lo, acc.hi, acc.total, ti.cast(acc.count, float)])
+
+    @ti.func
+    def _recording_beta(self):
+        """Whether this launch's force loops record beta (collect_beta, on a recording step). A
+        branch a particle, outside its pair loop: each of the two pair loops stays branch-free."""
+        recording = False
         if ti.static(self.collect_beta):
-            self.beta_stats[i] = ti.Vector([acc.lo, acc.hi, acc.total, ti.cast(acc.count, float)])
+            recording = self.recording_beta[None] > 0.0
+        return recording
+
+    @ti.func
+    def _fused_rates(self, i):
+        acc = self._zero_rate_acc()
+        self.pairs.for_each_listed(i, self._fused_task, acc)
+        return acc.a, acc.d
+
+    @ti.func
+    def _fused_rates_recording(self, i):
+        """_fused_rates, with the pairs' beta into beta_stats[i]."""
+        a, d = ti.Vector.zero(float, 2), 0.0
+        if ti.static(self.collect_beta):
+            acc = self._zero_rate_recording_acc()
+            self.pairs.for_each_listed(i, self._fused_task_recording, acc)
+            self._store_beta_stats(i, acc)
+            a, d = acc.a, acc.d
+        return a, d
+
+    @ti.func
+    def _momentum_rate(self, i):
+        acc = self._zero_momentum_acc()
+        self.pairs.for_each_listed(i, self._momentum_task, acc)
+        return acc.a
+
+    @ti.func
+    def _momentum_rate_recording(self, i):
+        """_momentum_rate, with the pairs' beta into beta_stats[i]."""
+        a = ti.Vector.zero(float, 2)
+        if ti.static(self.collect_beta):
+            acc = self._zero_momentum_recording_acc()
+            self.pairs.for_each_listed(i, self._momentum_task_recording, acc)
+            self._store_beta_stats(i, acc)
+            a = acc.a
+        return a
+
+    @ti.func
+    def _no_beta_stats(self, i):
+        if ti.static(self.collect_beta):
+            self.beta_stats[i] = ti.Vector([1e30, -1e30, 0.0, 0.0])
 
     @ti.func
     def _rates_loop(self):
         """a and drho/dt of every fluid particle from one fused pair loop (eqs. 3, 4), at the
-        stage states; with collect_beta, each pair's beta of the force goes to beta_stats."""
+        stage states; on a recording step, each pair's beta of the force goes to beta_stats."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
+            recording = self._recording_beta()  # read inside the loop: no serial task before it
             if P.kind[i] == FLUID:
-                acc = self._zero_rate_acc()
-                self.pairs.for_each_listed(i, self._fused_task, acc)
-                P.acc[i] = acc.a / self.dens[i] + self.prm.g[None]
-                P.drho[i] = acc.d * self.dens[i]
-                self._store_beta_stats(i, acc)
-            elif ti.static(self.collect_beta):
-                self.beta_stats[i] = ti.Vector([1e30, -1e30, 0.0, 0.0])
+                a, d = ti.Vector.zero(float, 2), 0.0
+                if recording:
+                    a, d = self._fused_rates_recording(i)
+                else:
+                    a, d = self._fused_rates(i)
+                P.acc[i] = a / self.dens[i] + self.prm.g[None]
+                P.drho[i] = d * self.dens[i]
+            elif recording:
+                self._no_beta_stats(i)
 
     @ti.func
     def _momentum_loop(self):
@@ -161,15 +210,18 @@ class ParticleKernels(PairPhysics):
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
+            recording = self._recording_beta()  # read inside the loop: no serial task before it
             if P.kind[i] == FLUID:
-                acc = self._zero_momentum_acc()
-                self.pairs.for_each_listed(i, self._momentum_task, acc)
-                P.acc[i] = acc.a / self.dens[i] + self.prm.g[None]
-                self._store_beta_stats(i, acc)
+                a = ti.Vector.zero(float, 2)
+                if recording:
+                    a = self._momentum_rate_recording(i)
+                else:
+                    a = self._momentum_rate(i)
+                P.acc[i] = a / self.dens[i] + self.prm.g[None]
             else:
                 P.acc[i] = ti.Vector.zero(float, 2)
-                if ti.static(self.collect_beta):
-                    self.beta_stats[i] = ti.Vector([1e30, -1e30, 0.0, 0.0])
+                if recording:
+                    self._no_beta_stats(i)
 
     @ti.func
     def _continuity_loop(self):

@@ -81,12 +81,15 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         if self.collect_beta:  # per-particle min/max/sum/count of beta over its pairs, in the forces
             self.beta_stats = ti.Vector.field(4, float, self.n)
             self.beta_stats_tmp = ti.Vector.field(4, float, self.n)  # for the permutation
+            # 1: the next step's force loops record beta (a float: see RunParameters.beta_code)
+            self.recording_beta = ti.field(float, ())
         self._start_run(x, v, rho, kind)
 
     def _start_run(self, x, v, rho, kind):
         """The initial state and the host's record of a run at t = 0 (initialize() comes next)."""
         self.particles.load(x, v, rho, kind)
         self.list_builds = 0
+        self._recording = None  # the host's copy of recording_beta[None] (None: to be written)
         self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0
         self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
         self.peak_time = 0.0
@@ -178,10 +181,19 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
                 self._displacement2 = 0.0
 
     # ---------------------------------------------------------------- steps
-    def _advance_one(self, dt, rebuild=None):
+    def _advance_one(self, dt, rebuild=None, record_beta=True):
         # (with shifting on, the step's own last launch shifts the particles: integrators.py)
+        self._record_beta_next(record_beta)
         self.integrator.advance_one(dt, self._list_needs_rebuild(dt) if rebuild is None else rebuild)
         self._read_reductions()
+
+    def _record_beta_next(self, record):
+        """Whether the next step's force loops record the beta statistics (collect_beta): they
+        cost 3x a first-order rates loop (pair_physics._record_beta), and only the last step's
+        are read (beta_statistics), so advance() records the last step of each call alone."""
+        if self.collect_beta and record != self._recording:
+            self.recording_beta[None] = 1.0 if record else 0.0
+            self._recording = record
 
     def _read_reductions(self):
         """The guard's status and the reductions of the last guarded state: one field read."""
@@ -235,8 +247,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
             dt = min(dt, 0.25 * math.sqrt(cfg.h / a_max))
         return dt
 
-    def step(self, dt):
-        self._advance_one(dt)
+    def step(self, dt, record_beta=True):
+        """One step of dt; record_beta False: its force loops leave the beta statistics as they are."""
+        self._advance_one(dt, record_beta=record_beta)
         self.time += dt
         self.steps += 1
         self.dt = dt
@@ -246,13 +259,15 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         (code, message); stops at the first guard trip: every step guards the state it
         writes (particle_kernels.py), so a run stops at the very step that trips it."""
         code, msg = self._verdict()
-        while code == OK and self.time < t_target - 1e-12 * max(1.0, t_target):
+        tol = 1e-12 * max(1.0, t_target)
+        while code == OK and self.time < t_target - tol:
             dt = self.time_step()
             if self.dt_first is None:
                 self.dt_first = dt
             elif dt < 1e-4 * self.dt_first:
                 return DT_COLLAPSE, f"{STATUS_TEXT[DT_COLLAPSE]} (dt = {dt:.3e} s)"
-            self.step(min(dt, t_target - self.time))
+            last = self.time + dt >= t_target - tol  # the loop's last step: it records the beta statistics
+            self.step(min(dt, t_target - self.time), record_beta=last)
             if on_step is not None:
                 on_step(self)
             code, msg = self._verdict()
@@ -262,8 +277,10 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
 
     def beta_statistics(self):
         """Per-particle (min, max, mean, count) of beta over the particle's pairs, as the last
-        force evaluation used them (its stage states and neighbour list: the midpoint's mid-step
-        loop, verlet's momentum loop, the symplectic corrector). Only when the run asked for it
+        recorded force evaluation used them (its stage states and neighbour list: the midpoint's
+        mid-step loop, verlet's momentum loop, the symplectic corrector): that of the last step
+        of the last advance(), of the last step(dt) or of initialize(); an advance() stopped by
+        the guard has not recorded its last steps. Only when the run asked for it
         (collect_beta_stats: a compile-time switch, no field and no code otherwise)."""
         if not self.collect_beta:
             raise RuntimeError("beta statistics were not requested (collect_beta_stats=False)")

@@ -109,3 +109,36 @@ def test_statistics_count_the_pairs_within_the_support_only(muscl):
         s = Solver(cfg, x, np.array([[1.0, 0.0], [-1.0, 0.0]]), np.full(2, 1000.0), np.full(2, FLUID))
         s.initialize()
         np.testing.assert_array_equal(s.beta_statistics()["count"], [expected, expected])
+
+
+@pytest.mark.parametrize("integrator", ["midpoint", "verlet"])
+def test_advance_records_its_last_step_alone(integrator):
+    """advance() records the statistics on its last step only (recording costs 3x a first-order
+    rates loop): the state and the statistics at its end are those of a solver that records
+    every step, and only the last step records. Not bitwise: the recording pair loop is compiled
+    apart (it does not vectorise), so its sums round otherwise in the last bit."""
+    from taichi_sph.solver import Solver
+    rng = np.random.default_rng(7)
+    g = np.arange(8) * 0.1
+    x = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2) + 0.02 * rng.standard_normal((64, 2))
+    v = rng.standard_normal((64, 2))
+    cfg = SolverConfig(dp=0.1, c0=10.0, beta="zhang", eta=1.0, domain_lo=(-2.0, -2.0), domain_hi=(3.0, 3.0),
+                       collect_beta_stats=True, integrator=integrator)
+    solvers = [Solver(cfg, x, v, np.full(64, 1000.0), np.full(64, FLUID)) for _ in range(2)]
+    every, last_only = solvers
+    every._record_beta_next = lambda record, f=every._record_beta_next: f(True)
+    flags = []
+    last_only._record_beta_next = lambda record, f=last_only._record_beta_next: (flags.append(record), f(record))
+    out = {}
+    for s in solvers:
+        s.initialize()
+        flags.clear()
+        assert s.advance(0.02)[0] == 0
+        order = np.argsort(s.particles.pid.to_numpy())
+        out[id(s)] = (s.particles.x.to_numpy()[order], {k: a[order] for k, a in s.beta_statistics().items()})
+    assert len(flags) >= 5 and flags == [False] * (len(flags) - 1) + [True]
+    (x_every, st_every), (x_last, st_last) = out[id(every)], out[id(last_only)]
+    np.testing.assert_allclose(x_every, x_last, rtol=0, atol=1e-15)
+    assert np.sum(st_last["count"]) > 64 and np.ptp(st_last["mean"]) > 0.1  # pairs were recorded, not all alike
+    for k in st_every:
+        np.testing.assert_allclose(st_every[k], st_last[k], rtol=1e-12, atol=1e-12, err_msg=k)

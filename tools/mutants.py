@@ -147,6 +147,8 @@ MUTATIONS = (
       "            pass"),
     M("kernel: gradient factor not zero beyond the support (the pair loops see the skin)",
       "t = ti.max(1.0 - r * (0.5 / h), 0.0)", "t = ti.abs(1.0 - r * (0.5 / h))"),
+    M("beta statistics: advance() never records", "self.step(min(dt, t_target - self.time), record_beta=last)",
+      "self.step(min(dt, t_target - self.time), record_beta=False)"),
     M("beta statistics: the skin's candidates counted", "            inside = r < self.support",
       "            inside = r < 2.0 * self.support"),
     # particle shifting, fused into the step
