@@ -194,13 +194,13 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             recording = self._recording_beta()  # read inside the loop: no serial task before it
             if P.kind[i] == FLUID:
-                a, d = ti.Vector.zero(float, 2), 0.0
+                sum_a, sum_d = ti.Vector.zero(float, 2), 0.0  # the pair sums, less particle i's factors
                 if recording:
-                    a, d = self._fused_rates_recording(i)
+                    sum_a, sum_d = self._fused_rates_recording(i)
                 else:
-                    a, d = self._fused_rates(i)
-                P.acc[i] = a / self.dens[i] + self.prm.g[None]
-                P.drho[i] = d * self.dens[i]
+                    sum_a, sum_d = self._fused_rates(i)
+                P.acc[i] = sum_a / self.dens[i] + self.prm.g[None]
+                P.drho[i] = sum_d * self.dens[i]
             elif recording:
                 self._no_beta_stats(i)
 
@@ -212,12 +212,12 @@ class ParticleKernels(PairPhysics):
         for i in range(self.n):
             recording = self._recording_beta()  # read inside the loop: no serial task before it
             if P.kind[i] == FLUID:
-                a = ti.Vector.zero(float, 2)
+                sum_force = ti.Vector.zero(float, 2)  # rho_i dv_i/dt
                 if recording:
-                    a = self._momentum_rate_recording(i)
+                    sum_force = self._momentum_rate_recording(i)
                 else:
-                    a = self._momentum_rate(i)
-                P.acc[i] = a / self.dens[i] + self.prm.g[None]
+                    sum_force = self._momentum_rate(i)
+                P.acc[i] = sum_force / self.dens[i] + self.prm.g[None]
             else:
                 P.acc[i] = ti.Vector.zero(float, 2)
                 if recording:
