@@ -51,15 +51,18 @@ def enable():
 
 
 def _memo_by_function(fn):
-    """fn(function) memoised on the function object (a function's source file does not move)."""
+    """fn(function) memoised on the function object and its code object: a function whose code
+    is swapped in place (IPython's autoreload) is read again. (A source file edited under a
+    running function without a reload is not: Taichi would then compile the new text.)"""
     memo = {}
 
     @functools.wraps(fn)
     def memoised(obj):
         try:
-            return memo[obj]
+            key = (obj, getattr(obj, "__code__", None))
+            return memo[key]
         except KeyError:
-            memo[obj] = result = fn(obj)
+            memo[key] = result = fn(obj)
             return result
         except TypeError:  # unhashable: not memoised
             return fn(obj)

@@ -48,7 +48,7 @@ def beta_velocity(code, u_l, u_r, c0, eta, inv_c0_sq):
     """The run's beta formulation, chosen at run time (code = BETA_CODES[kind], a run parameter),
     so that one compiled pair loop serves the three: each is formed from values the pair holds
     in registers and one is selected, with no branch (inv_c0_sq = 1/c0^2, for new)."""
-    return ti.select(code == BETA_C0, c0, ti.select(code == BETA_ZHANG, beta_zhang(u_l, u_r, c0, eta),
+    return ti.select(code == BETA_C0, beta_c0(u_l, u_r, c0), ti.select(code == BETA_ZHANG, beta_zhang(u_l, u_r, c0, eta),
                                               beta_new(u_l, u_r, c0, inv_c0_sq)))
 
 

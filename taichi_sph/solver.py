@@ -280,7 +280,10 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         recorded force evaluation used them (its stage states and neighbour list: the midpoint's
         mid-step loop, verlet's momentum loop, the symplectic corrector): that of the last step
         of the last advance(), of the last step(dt) or of initialize(); an advance() stopped by
-        the guard has not recorded its last steps. Only when the run asked for it
+        the guard has not recorded its last steps, and an on_step callback sees those of the
+        advance() before. The recording loop rounds its sums otherwise than the plain one (last
+        bit), so such a run's trajectory depends at round-off on where advance() stops (the
+        snapshots), bitwise repeatable for given snapshots. Only when the run asked for it
         (collect_beta_stats: a compile-time switch, no field and no code otherwise)."""
         if not self.collect_beta:
             raise RuntimeError("beta statistics were not requested (collect_beta_stats=False)")

@@ -1,6 +1,6 @@
 """Warm runs: one process runs run after run, Python and Taichi started once, and keeps the last
 run's solver, so that a run of the same scheme and geometry (Solver.compile_key: the same config
-but for c0, rho0, eta, nu, CFL, body force, wall velocity, density band) starts at once on that
+but for the beta form, c0, rho0, eta, nu, CFL, body force, wall velocity, density band) starts at once on that
 solver restarted, with no kernel to compile or load. A study's workers run so
 (tools/study_workers.py, which hands a worker the runs of the scheme it has); so may a notebook:
 

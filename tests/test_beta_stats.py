@@ -62,6 +62,7 @@ def test_statistics_are_off_by_default():
     cfg = SolverConfig(dp=0.1, c0=10.0, domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0))
     s = Solver(cfg, np.array([[0.0, 0.0], [0.1, 0.0]]), np.zeros((2, 2)), np.full(2, 1000.0), np.zeros(2))
     assert not hasattr(s, "beta_stats")  # no field, no recording code: no cost when off
+    assert not hasattr(s, "recording_beta") and not hasattr(s, "RateRecordingAcc")
     assert "lo" not in s.RateAcc.members
     with pytest.raises(RuntimeError):
         s.beta_statistics()
@@ -111,7 +112,7 @@ def test_statistics_count_the_pairs_within_the_support_only(muscl):
         np.testing.assert_array_equal(s.beta_statistics()["count"], [expected, expected])
 
 
-@pytest.mark.parametrize("integrator", ["midpoint", "verlet"])
+@pytest.mark.parametrize("integrator", ["midpoint", "verlet", "symplectic"])
 def test_advance_records_its_last_step_alone(integrator):
     """advance() records the statistics on its last step only (recording costs 3x a first-order
     rates loop): the state and the statistics at its end are those of a solver that records

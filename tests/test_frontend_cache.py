@@ -60,6 +60,26 @@ def test_source_lines_and_fill_are_inspect_and_textwrap_own():
     assert kernel_impl.textwrap.dedent is textwrap.dedent
 
 
+def _plus_one(x):
+    return x + 1
+
+
+def _times_thousand(x):
+    return x * 1000
+
+
+def test_a_function_whose_code_is_swapped_is_read_again():
+    """IPython's autoreload swaps a function's code in place: its source is read again."""
+    from taichi.lang import kernel_impl
+    assert frontend_cache.enable()
+    fn = lambda x: x  # noqa: E731 - a function of its own, to swap the code of
+    fn.__code__ = _plus_one.__code__
+    assert "x + 1" in "".join(kernel_impl.getsourcelines(fn)[0])
+    fn.__code__ = _times_thousand.__code__
+    assert "x * 1000" in "".join(kernel_impl.getsourcelines(fn)[0])
+    assert kernel_impl.getsourcelines(fn) == inspect.getsourcelines(_times_thousand)
+
+
 def test_offline_cache_keys_are_unchanged(tmp_path):
     """A scheme compiled without the memos, then run with them: every kernel comes from the
     cache, so the memoised frontend built the very same IR."""
