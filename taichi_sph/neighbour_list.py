@@ -99,7 +99,9 @@ class NeighbourList:
     @ti.func
     def _partition(self, i):
         """Moves the candidates within the support to the front, in their order (a Lomuto pass:
-        one distance test a candidate), and sets inner[i] to their number."""
+        one distance test a candidate), and sets inner[i] to their number; for a particle with
+        more candidates than slots, to that count, which is how for_each_listed tells it to use
+        the grid."""
         c = self.count[i]
         self.inner[i] = c
         if c <= self.capacity:

@@ -93,15 +93,17 @@ def test_default_capacity_covers_the_lattice_with_margin():
 
 
 def test_solver_results_do_not_depend_on_the_capacity():
-    """A jet run where every particle overflows (capacity 4: the grid serves them all) gives
-    the same state as the default list: the same pairs in the same order, so the same sums up
-    to the last bits (the compiler contracts the arithmetic of the two loops differently)."""
+    """A jet run where every particle overflows (capacity 4: the grid serves them all), and one
+    where some do (capacity 66: list and grid side by side, particles passing from one to the
+    other), give the same state as the default list: the same pairs, so the same sums up to the
+    last bits (the compiler contracts the arithmetic of the loops differently, and MUSCL's
+    refreshed lists may hold a pair that came back within the support out of the grid's order)."""
     from jet_impact import JetImpact
     from taichi_sph.solver import Solver
     args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.01, c0=20.0, h_factor=2.0, beta="new",
                                  eta=3.0, muscl=True, cfl=0.25, beta_stats=False)
     states = []
-    for capacity in (0, 4):
+    for capacity in (0, 4, 66):
         cfg, x, v, rho, kind = JetImpact().build(args)
         cfg.neighbour_capacity = capacity
         s = Solver(cfg, x, v, rho, kind)
@@ -110,8 +112,10 @@ def test_solver_results_do_not_depend_on_the_capacity():
         assert code == 0, msg
         st = s.particles.to_numpy()
         states.append((st, s.pairs.statistics()))
-    (a, sa), (b, sb) = states
+    (a, sa), (b, sb), (c, sc) = states
     assert sa["overflowing_particles"] == 0 and sb["overflowing_particles"] == len(a["id"])
-    np.testing.assert_array_equal(a["id"], b["id"])  # the same binning and permutation
-    for key, scale in (("position", 1.0), ("velocity", 1.0), ("density", 1000.0), ("pressure", 2e4)):
-        np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-12 * scale)
+    assert 0.1 * len(a["id"]) < sc["overflowing_particles"] < 0.9 * len(a["id"])  # a mix
+    for other in (b, c):
+        np.testing.assert_array_equal(a["id"], other["id"])  # the same binning and permutation
+        for key, scale in (("position", 1.0), ("velocity", 1.0), ("density", 1000.0), ("pressure", 2e4)):
+            np.testing.assert_allclose(a[key], other[key], rtol=0, atol=1e-12 * scale)

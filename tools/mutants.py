@@ -143,6 +143,8 @@ MUTATIONS = (
       "                if r2 < 4.0 * support2:"),
     M("lists: MUSCL's refreshed lists not refreshed between rebuilds", "            self.pairs.refresh_loops()",
       "            pass"),
+    M("lists: an overflowing particle's refreshed count not its count (the loops' overflow test)",
+      "        self.inner[i] = c\n        if c <= self.capacity:", "        if c <= self.capacity:"),
     M("kernel: gradient factor not zero beyond the support (the pair loops see the skin)",
       "t = ti.max(1.0 - r * (0.5 / h), 0.0)", "t = ti.abs(1.0 - r * (0.5 / h))"),
     M("beta statistics: advance() never records", "self.step(min(dt, t_target - self.time), record_beta=last)",
