@@ -40,7 +40,8 @@ FAST_TESTS = (
     "tests/test_balances.py", "tests/test_output_pressure.py", "tests/test_integrators.py",
     "tests/test_pair_rates.py", "tests/test_gradients.py", "tests/test_boundary.py",
     "tests/test_golden_jets.py", "tests/test_golden_poiseuille.py", "tests/test_poiseuille.py",
-    "tests/test_jet_impact.py", "tests/test_baseline.py", "tests/test_verlet_lists.py", "tests/test_shifting.py",
+    "tests/test_jet_impact.py", "tests/test_baseline.py", "tests/test_verlet_lists.py", "tests/test_neighbour_list.py",
+    "tests/test_shifting.py",
 )
 
 
