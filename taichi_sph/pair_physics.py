@@ -42,7 +42,7 @@ class PairPhysics:
         inv_r = 1.0 / r
         u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
         R = self.prm
-        beta = riemann.beta_velocity(R.beta_code[None], u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
         a = (-R.two_mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i

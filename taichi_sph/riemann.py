@@ -39,17 +39,20 @@ def beta_new(u_l, u_r, c0, inv_c0_sq):
     return ti.select(u_l < u_r, c0 * ti.min(1.0, mach2), 0.0)
 
 
-BETA_C0, BETA_ZHANG, BETA_NEW = 0, 1, 2  # the run-time switch's values (RunParameters.beta_code)
-BETA_CODES = {"c0": BETA_C0, "zhang": BETA_ZHANG, "new": BETA_NEW}
-
-
 @ti.func
-def beta_velocity(code, u_l, u_r, c0, eta, inv_c0_sq):
-    """The run's beta formulation, chosen at run time (code = BETA_CODES[kind], a run parameter),
-    so that one compiled pair loop serves the three: each is formed from values the pair holds
-    in registers and one is selected, with no branch (inv_c0_sq = 1/c0^2, for new)."""
-    return ti.select(code == BETA_C0, beta_c0(u_l, u_r, c0), ti.select(code == BETA_ZHANG, beta_zhang(u_l, u_r, c0, eta),
-                                              beta_new(u_l, u_r, c0, inv_c0_sq)))
+def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq):
+    """The run's beta formulation, chosen at compile time (kind: 'c0', 'zhang' or 'new'), so that
+    the pair loop forms only the run's beta (inv_c0_sq = 1/c0^2, for new). Forming the three and
+    selecting one at run time made the first-order pair loop 9-13 % slower (jets 53k, f64,
+    tools/ab_steps.py) for a kernel shared by a study's three betas."""
+    beta = 0.0
+    if ti.static(kind == "c0"):
+        beta = beta_c0(u_l, u_r, c0)
+    elif ti.static(kind == "zhang"):
+        beta = beta_zhang(u_l, u_r, c0, eta)
+    else:
+        beta = beta_new(u_l, u_r, c0, inv_c0_sq)
+    return beta
 
 
 @ti.func

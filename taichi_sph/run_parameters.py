@@ -2,16 +2,11 @@
 
 A Python number that a kernel reads is folded into the compiled code and enters the key of
 Taichi's offline cache: every new c0 or eta compiled the kernels again. Read from 0-d fields,
-the numbers leave the compiled code, which then depends on the scheme (MUSCL, integrator,
-walls, viscosity, periodicity, beta statistics, shifting, precision, arch) and on the geometry
-(the particle count and the neighbour grid, which fix the fields' shapes): a second run of a
-compiled scheme and geometry with other numbers loads every kernel from the cache
-(tests/test_compile_once.py).
-
-The beta form is a run-time value too (beta_code, riemann.BETA_CODES): the pair loop forms the
-three betas from values in registers and selects one (riemann.beta_velocity), so that the runs
-of a study that differ only in beta share their kernels, and a warm study worker restarts one
-solver for them all (Solver.restart).
+the numbers leave the compiled code, which then depends on the scheme (beta form, MUSCL,
+integrator, walls, viscosity, periodicity, beta statistics, shifting, precision, arch) and on
+the geometry (the particle count and the neighbour grid, which fix the fields' shapes): a
+second run of a compiled scheme and geometry with other numbers loads every kernel from the
+cache (tests/test_compile_once.py).
 
 h and dp stay compile-time (Solver.h, cfg.dp): they set the neighbour grid (its support 2h,
 cell width and counts) and the particle count, which are compiled in anyway, so a run-time h
@@ -30,24 +25,19 @@ a product by 1/c0^2 now, as fast_math made of the constant.
 """
 import taichi as ti
 
-from .riemann import BETA_CODES
-
 SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "inv_c0_sq", "two_mass",
            "two_mass_mu")
 VECTORS = ("g", "v_wall")
 # the SolverConfig fields these values come from (and the time step, on the host): two configs
 # that differ in these alone run the same compiled kernels (Solver.compile_key)
-CONFIG_FIELDS = ("beta", "c0", "rho0", "eta", "nu", "cfl", "density_band", "body_force", "wall_velocity")
+CONFIG_FIELDS = ("c0", "rho0", "eta", "nu", "cfl", "density_band", "body_force", "wall_velocity")
 
 
 @ti.data_oriented
 class RunParameters:
     """c0 [m/s], rho0 [kg/m^3], eta (zhang's, eq. 5), mass = rho0 dp^2 [kg per unit depth],
     mu = rho0 nu [Pa s], cfl, density_band (the guard's), g (body force [m/s^2]) and v_wall
-    (wall velocity [m/s]): each a 0-d field in the run's precision, read as `prm.c0[None]`;
-    beta_code the beta form, riemann.BETA_CODES[cfg.beta], held as a float (exact for 0, 1, 2):
-    an i32 0-d field among these read back garbage on Vulkan f64 with MUSCL (Taichi 1.7.4, NaN at
-    the first step; tests/test_vulkan.py).
+    (wall velocity [m/s]): each a 0-d field in the run's precision, read as `prm.c0[None]`.
     Derived on the host (f64, as the compiler folded them from constants), for the pair loops:
     inv_c0 = 1/c0 and inv_c0_sq = 1/c0^2 (a division by a run-time value stays a division a
     pair: fast_math has no reciprocal licence), two_mass = 2 mass (the factor 2 of eqs. 3, 4)
@@ -59,7 +49,6 @@ class RunParameters:
             setattr(self, name, ti.field(float, ()))
         for name in VECTORS:
             setattr(self, name, ti.Vector.field(2, float, ()))
-        self.beta_code = ti.field(float, ())  # a float: see the class docstring
         self.fill(cfg)
 
     def fill(self, cfg):
@@ -68,13 +57,12 @@ class RunParameters:
         self._fill(c0, float(cfg.rho0), float(cfg.eta), float(cfg.mass), float(cfg.rho0 * cfg.nu),
                    float(cfg.cfl), float(cfg.density_band), float(cfg.body_force[0]), float(cfg.body_force[1]),
                    float(cfg.wall_velocity[0]), float(cfg.wall_velocity[1]), 1.0 / c0, 1.0 / (c0 * c0),
-                   2.0 * float(cfg.mass), 2.0 * float(cfg.mass) * float(cfg.rho0 * cfg.nu), float(BETA_CODES[cfg.beta]))
+                   2.0 * float(cfg.mass), 2.0 * float(cfg.mass) * float(cfg.rho0 * cfg.nu))
 
     @ti.kernel
     def _fill(self, c0: float, rho0: float, eta: float, mass: float, mu: float, cfl: float,
               density_band: float, gx: float, gy: float, wx: float, wy: float, inv_c0: float, inv_c0_sq: float,
-              two_mass: float, two_mass_mu: float, beta_code: float):
-        self.beta_code[None] = beta_code
+              two_mass: float, two_mass_mu: float):
         self.c0[None] = c0
         self.rho0[None] = rho0
         self.eta[None] = eta
@@ -93,5 +81,4 @@ class RunParameters:
         """{name: the value the kernels read} (host copies: floats, 2-tuples for the vectors)."""
         out = {name: float(getattr(self, name)[None]) for name in SCALARS}
         out.update({name: tuple(float(c) for c in getattr(self, name)[None]) for name in VECTORS})
-        out["beta_code"] = int(self.beta_code[None])
         return out

@@ -64,9 +64,10 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
                                    serial=self.serial_pairs, refreshed=cfg.muscl)
         # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
         self.prm = RunParameters(cfg)
-        # compile-time: the scheme's switches (the beta form is a run parameter), and h (with dp, through cfg), which set the
+        # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
         # neighbour grid and the particle count, compiled in anyway (run_parameters.py)
         self.h = cfg.h
+        self.beta_kind = cfg.beta
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
         self.viscous = cfg.nu > 0
@@ -81,7 +82,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         if self.collect_beta:  # per-particle min/max/sum/count of beta over its pairs, in the forces
             self.beta_stats = ti.Vector.field(4, float, self.n)
             self.beta_stats_tmp = ti.Vector.field(4, float, self.n)  # for the permutation
-            # 1: the next step's force loops record beta (a float: see RunParameters.beta_code)
+            # 1: the next step's force loops record beta (a float: an i32 0-d field read back garbage on
+            # Vulkan f64 with MUSCL, Taichi 1.7.4)
             self.recording_beta = ti.field(float, ())
         self._start_run(x, v, rho, kind)
 

@@ -66,3 +66,23 @@ def test_a_small_run_times_both_solvers_as_configured(tmp_path):
     assert 1 <= b["list_builds"] < a["list_builds"]
     assert b["time"] == pytest.approx(a["time"], rel=1e-9)  # the same flow, side by side
     assert "speed-up over A" in r.stdout
+
+
+def test_a_rev_times_an_earlier_commits_own_solver(tmp_path):
+    """--a-rev: A is HEAD's code imported under another package name; both run the same steps."""
+    out = tmp_path / "ab.json"
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "ab_steps.py"), "--scene", "poiseuille",
+                        "--dp", "0.04", "--threads", "1", "--blocks", "2", "--block-steps", "2", "--warmup", "1",
+                        "--a-rev", "HEAD", "--cache", str(tmp_path / "c"), "--json", str(out)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "A [HEAD]" in r.stdout
+    j = json.loads(out.read_text())
+    assert j["A"]["steps"] == j["B"]["steps"] == 1 + 2 * 2
+    assert j["A"]["time"] == pytest.approx(j["B"]["time"], rel=1e-12)  # the same flow, the same steps
+
+
+def test_a_bad_revision_is_one_line_and_exit_2(tmp_path, capsys):
+    assert ab_steps.main(["--scene", "poiseuille", "--dp", "0.04", "--a-rev", "no-such-rev-xyz",
+                          "--cache", str(tmp_path)]) == 2
+    assert "error" in capsys.readouterr().err

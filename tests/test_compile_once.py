@@ -30,16 +30,16 @@ def _poiseuille(out, cache, *numbers, env=None):
     return json.loads((out / "summary.json").read_text())
 
 
-def test_other_beta_c0_eta_and_cfl_compile_no_new_kernel(tmp_path):
+def test_other_c0_eta_and_cfl_compile_no_new_kernel(tmp_path):
     cache = tmp_path / "ticache"
     first = _poiseuille(tmp_path / "a", cache, "--c0", "10", "--eta", "3", "--cfl", "0.25")
     compiled = _kernels(cache)
     assert len(compiled) >= 10  # Taichi honoured TI_OFFLINE_CACHE_FILE_PATH and cached the scheme
-    second = _poiseuille(tmp_path / "b", cache, "--beta", "new", "--c0", "12", "--eta", "1", "--cfl", "0.2")
+    second = _poiseuille(tmp_path / "b", cache, "--c0", "12", "--eta", "1", "--cfl", "0.2")
     assert _kernels(cache) - compiled == set()  # every kernel of the second run came from the cache
     # ... and ran with its own numbers: a shorter time step (smaller CFL, larger c0), other results
     assert (first["c0"], first["eta"], first["cfl"]) == (10.0, 3.0, 0.25)
-    assert (second["beta"], second["c0"], second["eta"], second["cfl"]) == ("new", 12.0, 1.0, 0.2)
+    assert (second["c0"], second["eta"], second["cfl"]) == (12.0, 1.0, 0.2)
     assert second["steps"] > first["steps"]
     assert second["l2_error"] != first["l2_error"]
 
@@ -66,7 +66,7 @@ def test_each_solver_reads_its_own_numbers():
     assert a.prm.values() == {"c0": 10.0, "rho0": 1000.0, "eta": 3.0, "mass": 1000.0 * 0.1 * 0.1, "mu": 1.0,
                               "cfl": 0.25, "density_band": 0.2, "inv_c0": 1.0 / 10.0, "inv_c0_sq": 1.0 / 100.0,
                               "two_mass": 2.0 * (1000.0 * 0.1 * 0.1), "two_mass_mu": 2.0 * (1000.0 * 0.1 * 0.1),
-                              "g": (0.5, -9.81), "v_wall": (0.25, 0.0), "beta_code": 1}  # zhang
+                              "g": (0.5, -9.81), "v_wall": (0.25, 0.0)}
     b = _solver(20.0, eta=0.5)
     assert b.prm.values()["c0"] == 20.0 and b.prm.values()["eta"] == 0.5 and a.prm.values()["c0"] == 10.0
     for s in (a, b, a):  # a again, after b's kernels ran

@@ -10,13 +10,8 @@ KINDS = riemann.BETA_KINDS
 
 # ------------------------------------------------------------------ wrappers
 @ti.kernel
-def _beta_of_code(code: float, u_l: float, u_r: float, c0: float, eta: float) -> float:
-    return riemann.beta_velocity(code, u_l, u_r, c0, eta, 1.0 / (c0 * c0))
-
-
-def _beta_k(kind, u_l, u_r, c0, eta):
-    """The solver's run-time selection of the formulation `kind`."""
-    return _beta_of_code(float(riemann.BETA_CODES[kind]), u_l, u_r, c0, eta)  # a float, as RunParameters holds it
+def _beta_k(kind: ti.template(), u_l: float, u_r: float, c0: float, eta: float) -> float:
+    return riemann.beta_velocity(kind, u_l, u_r, c0, eta, 1.0 / (c0 * c0))
 
 
 @ti.kernel

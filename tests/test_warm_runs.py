@@ -42,7 +42,7 @@ def _assert_same_run(a, b):
     assert {k: v for k, v in ja.items() if k not in TIMING} == {k: v for k, v in jb.items() if k not in TIMING}
 
 
-# three runs in one warm process: a; b, the same scheme with other numbers and beta form; a again. Walls,
+# three runs in one warm process: a; b, the same scheme with other numbers; a again. Walls,
 # viscosity, body force, MUSCL and the beta statistics (Poiseuille), then the jets with shifting
 WARM_SCRIPT = textwrap.dedent("""
     import json, sys
@@ -67,7 +67,7 @@ JETS = ["--dp", "0.04", "--t-end", "0.004", "--snapshot-every", "0.002", "--spee
 
 def test_a_restarted_solver_runs_bitwise_a_new_solvers_run(tmp_path):
     runs = [("poiseuille", "a", POISEUILLE + ["--c0", "10", "--eta", "3"]),
-            ("poiseuille", "b", POISEUILLE + ["--beta", "new", "--c0", "12", "--eta", "1", "--cfl", "0.2"]),
+            ("poiseuille", "b", POISEUILLE + ["--c0", "12", "--eta", "1", "--cfl", "0.2"]),
             ("poiseuille", "a2", POISEUILLE + ["--c0", "10", "--eta", "3"]),
             ("jet_impact", "j", JETS + ["--beta", "new", "--c0", "25"]),
             ("jet_impact", "k", JETS + ["--beta", "new"])]  # a lower peak than j's: a peak kept over would show
@@ -97,11 +97,11 @@ def test_compile_key_leaves_out_exactly_the_run_time_values():
     from taichi_sph.solver import Solver
     kind = np.zeros(16, dtype=np.int32)
     key = Solver.compile_key(_cfg(), kind)
-    same = [dict(beta="new"), dict(beta="c0"), dict(c0=12.0), dict(eta=0.1), dict(nu=2e-3), dict(cfl=0.2), dict(rho0=998.0), dict(density_band=0.2),
+    same = [dict(c0=12.0), dict(eta=0.1), dict(nu=2e-3), dict(cfl=0.2), dict(rho0=998.0), dict(density_band=0.2),
             dict(body_force=(0.5, -9.81)), dict(wall_velocity=(1.0, 0.0))]
     for kw in same:
         assert Solver.compile_key(_cfg(**kw), kind) == key, kw
-    other = [dict(dp=0.05), dict(muscl=True), dict(nu=0.0), dict(integrator="verlet"),
+    other = [dict(dp=0.05), dict(beta="new"), dict(muscl=True), dict(nu=0.0), dict(integrator="verlet"),
              dict(shifting="delta-plus"), dict(collect_beta_stats=True), dict(periodic_x=True), dict(h_factor=1.5),
              dict(domain_hi=(2.0, 2.5)), dict(neighbour_skin=0.3)]
     for kw in other:
@@ -118,11 +118,10 @@ def test_restart_refuses_another_scheme():
     x = np.stack(np.meshgrid(np.arange(4) * 0.1, np.arange(4) * 0.1), axis=-1).reshape(-1, 2) + 0.5
     args = (x, np.zeros_like(x), np.full(16, 1000.0), np.full(16, FLUID))
     s = Solver(_cfg(), *args)
-    s.restart(_cfg(beta="new", c0=20.0, eta=1.0), *args)
-    values = s.prm.values()
-    assert (values["beta_code"], values["c0"], values["eta"], s.time) == (2, 20.0, 1.0, 0.0)
+    s.restart(_cfg(c0=20.0, eta=1.0), *args)
+    assert s.prm.values()["c0"] == 20.0 and s.prm.values()["eta"] == 1.0 and s.time == 0.0
     with pytest.raises(ValueError, match="same scheme"):
-        s.restart(_cfg(muscl=True), *args)
+        s.restart(_cfg(beta="new"), *args)
 
 
 GOOD = [study.spec("poiseuille", 0.04, "zhang", t_end=0.005, eta=eta) for eta in (3.0, 1.0)]
@@ -175,15 +174,15 @@ def test_a_worker_that_overruns_or_dies_fails_that_run_alone(tmp_path):
 
 def test_free_workers_take_their_last_runs_scheme_first():
     a = study.spec("poiseuille", 0.04, "zhang", t_end=1.0, eta=3.0)
-    b = study.spec("poiseuille", 0.04, "new", t_end=1.0, muscl=True)
-    a2 = dict(a, beta="new", eta=0.1, c0=12.0)  # the beta form is a run-time value too
+    b = study.spec("poiseuille", 0.04, "new", t_end=1.0)
+    a2 = dict(a, eta=0.1, c0=12.0)
     pending = [(0, b), (1, a2)]
     assert study_workers._take(pending, study_workers.scheme_of(a)) == 1
     assert study_workers._take(pending, None) == 0
     # b's scheme is another worker's: this one leaves b to it, unless nothing else is waiting
     assert study_workers._take(pending, None, {study_workers.scheme_of(b)}) == 1
     assert study_workers._take(pending[:1], None, {study_workers.scheme_of(b)}) == 0
-    assert study_workers.scheme_of(dict(a, beta_stats=True)) != study_workers.scheme_of(a)
+    assert study_workers.scheme_of(dict(a, muscl=True)) != study_workers.scheme_of(a)
 
 
 def test_an_interrupted_run_is_not_a_failure_and_runs_again_on_resume(tmp_path):

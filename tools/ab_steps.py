@@ -11,17 +11,29 @@ solver's ms a step are printed too. A and B differ in SolverConfig fields given 
     python tools/ab_steps.py --scene jets --dp 0.005 --threads 2 --a neighbour_skin=0   # lists rebuilt every step
     python tools/ab_steps.py --scene jets --dp 0.01 --muscl --a integrator=verlet --b integrator=midpoint
 
+With --a-rev REV, solver A is an earlier commit's own code (its taichi_sph, checked out once under
+runs/compare/ by tools/compare_commit.py and imported under another package name), on the same
+particles: where a regression came from, measured without the noise between processes. A is
+then configured by the fields its SolverConfig has (the others are named), and, if its solver
+guards outside the step (an older Solver.check), it is guarded before every step, as its
+advance() did:
+
+    python tools/ab_steps.py --scene jets --dp 0.005 --threads 2 --a-rev 650365c
+
 The two solvers' fields live side by side in one ti.init, so each compiles its kernels in this
 process (Taichi keys its offline cache by the field tree) before the timing: seconds to a minute.
 `neighbour_capacity=0` means the capacity the solver picks (neighbour_list.py).
 """
 import argparse
 import dataclasses
+import importlib
 import json
 import math
 import os
+import shutil
 import statistics
 import sys
+import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -71,6 +83,34 @@ class Unstable(RuntimeError):
     pass
 
 
+def revision_solver(rev, cfg, cache):
+    """(Solver class, its config, fields it lacks) of commit rev's taichi_sph, imported as a
+    package of another name (its modules import each other relatively)."""
+    from compare_commit import BadInput, checkout
+    try:
+        sha, root = checkout(rev, cache)
+    except BadInput as e:
+        raise ConfigError(str(e)) from None
+    name = f"taichi_sph_{sha[:12]}"
+    if name not in sys.modules:
+        where = tempfile.mkdtemp(prefix="ab_steps_rev.")
+        shutil.copytree(os.path.join(root, "taichi_sph"), os.path.join(where, name))
+        sys.path.insert(0, where)
+    config = importlib.import_module(f"{name}.config")
+    fields = {f.name for f in dataclasses.fields(config.SolverConfig)}
+    mine = dataclasses.asdict(cfg)
+    lacking = sorted(k for k in mine if k not in fields)
+    return importlib.import_module(f"{name}.solver").Solver, config.SolverConfig(
+        **{k: v for k, v in mine.items() if k in fields}), lacking
+
+
+def step_as_advance(s):
+    """One step as the solver's advance() takes it: an older solver guards (check) before each."""
+    if not hasattr(s, "_verdict"):
+        s.check()
+    s.step(s.time_step())
+
+
 def run(args):
     cfgs = {}
     base, x, v, rho, kind = build({"scene": args.scene, "dp": args.dp, "t_end": 1.0, "beta": args.beta,
@@ -85,13 +125,18 @@ def run(args):
     arch = backend.init(args.arch, args.precision, quiet=True, **extra)
     import taichi as ti
     from taichi_sph.solver import Solver
-    solvers = {k: Solver(c, x, v, rho, kind) for k, c in cfgs.items()}
+    classes = {"A": Solver, "B": Solver}
+    if args.a_rev:
+        classes["A"], cfgs["A"], lacking = revision_solver(args.a_rev, cfgs["A"], args.cache)
+        if lacking:
+            print(f"A ({args.a_rev}) has no SolverConfig field {', '.join(lacking)}: left out", file=sys.stderr)
+    solvers = {k: classes[k](c, x, v, rho, kind) for k, c in cfgs.items()}
     for s in solvers.values():
         code, msg = s.initialize()
         if code != 0:
             raise Unstable(f"unstable at the start: {msg}")
         for _ in range(args.warmup):
-            s.step(s.time_step())
+            step_as_advance(s)
     ti.sync()
     ms = {k: [] for k in solvers}
     for block in range(args.blocks):
@@ -99,7 +144,7 @@ def run(args):
             s = solvers[k]
             t0 = time.perf_counter()
             for _ in range(args.block_steps):
-                s.step(s.time_step())
+                step_as_advance(s)
             ti.sync()
             ms[k].append((time.perf_counter() - t0) / args.block_steps * 1e3)
             code, msg = s.check()  # outside the timing; it changes nothing (the steps guard too)
@@ -109,8 +154,8 @@ def run(args):
            "muscl": args.muscl, "blocks": args.blocks, "block_steps": args.block_steps, "speedup_b_over_a":
            ratio_summary(ms["A"], ms["B"])}
     for k, s in solvers.items():
-        out[k] = {"config": {f: getattr(cfgs[k], f) for f in SETTABLE}, "particles": s.n, "steps": s.steps,
-                  "time": s.time, "list_builds": s.list_builds, "ms_per_step": ms[k],
+        out[k] = {"config": {f: getattr(cfgs[k], f, None) for f in SETTABLE}, "particles": s.n, "steps": s.steps,
+                  "time": s.time, "list_builds": getattr(s, "list_builds", None), "ms_per_step": ms[k],
                   "min_ms": min(ms[k]), "median_ms": statistics.median(ms[k])}
     return out
 
@@ -130,6 +175,8 @@ def main(argv=None):
     ap.add_argument("--blocks", type=int, default=20)
     ap.add_argument("--block-steps", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=20, help="untimed steps of each solver first")
+    ap.add_argument("--a-rev", help="solver A from this earlier commit's code (git revision)")
+    ap.add_argument("--cache", default=os.path.join(ROOT, "runs", "compare"), help="where --a-rev's checkout is kept")
     ap.add_argument("--json", help="write the result here too")
     args = ap.parse_args(argv)
     try:
@@ -150,7 +197,8 @@ def main(argv=None):
         return 1
     for k in ("A", "B"):
         c = ", ".join(f"{f}={v}" for f, v in r[k]["config"].items())
-        print(f"{k}: {r[k]['particles']} particles, ms a step min {r[k]['min_ms']:.3f} median {r[k]['median_ms']:.3f}, "
+        rev = f" [{args.a_rev}]" if k == "A" and args.a_rev else ""
+        print(f"{k}{rev}: {r[k]['particles']} particles, ms a step min {r[k]['min_ms']:.3f} median {r[k]['median_ms']:.3f}, "
               f"{r[k]['list_builds']} list builds in {r[k]['steps']} steps ({c})")
     s = r["speedup_b_over_a"]
     spread = "quartiles" if args.blocks >= 4 else "range"

@@ -30,6 +30,12 @@ the table shows the median and the min-max over the repeats. In each process:
               vars(solver.pairs) (the neighbour lists);
   list builds solver.list_builds (neighbour-list rebuilds), if the solver has it (else None):
               the total at the end and the count within the timed window.
+The scene run a user makes, beside it (package configurations without --skin; --no-scene-runs
+leaves it out): in each repeat, after the worker, the scene script itself in a process of its
+own (tools/scene_speed.py), jets from t = 0 to --t-end, Poiseuille to SCENE_POISEUILLE_T_END,
+no pictures, with the configuration's dp, beta, MUSCL, precision, arch, threads, integrator and
+shifting; "scene run" is the median of its summary.json particle_steps_per_second (the time
+loop with its snapshots and guard, compilation excluded).
 A configuration that fails is not run again in later repeats (one error line each).
 
 Derived figures:
@@ -56,6 +62,7 @@ import json
 import os
 import platform
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -72,6 +79,7 @@ QUICK_JET_SIZES = (0.0115, 0.005)
 SMALL_JET_SIZES = (0.021, 0.0115)              # 3072, 10092 particles
 POISEUILLE_SIZES = (0.01, 0.005)               # 4320, 16640 particles (with walls)
 SMALL_POISEUILLE_SIZES = (0.04, 0.02)          # 330, 1160 particles (with walls)
+SCENE_POISEUILLE_T_END = 0.05  # [s] of the Poiseuille scene runs (about 110 steps at dp 0.01)
 SCENE_C0 = {"jets": 20.0, "poiseuille": 10.0}  # the c0 of every timed run (--recompile: another)
 PAIR_PHASES = ("gradients", "momentum", "continuity", "rates")  # each call: one pass over the fluid's pairs
 SHORT = {"binning": "bin", "neighbour list": "list", "walls": "wall", "gradients": "grad", "momentum": "mom", "continuity": "cont"}
@@ -236,12 +244,8 @@ def worker(c):
 
 # ============================================================== driver
 def machine():
-    model = ""
-    try:
-        with open("/proc/cpuinfo") as f:
-            model = next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "")
-    except OSError:
-        pass
+    from scene_speed import cpu_model
+    model = cpu_model()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return {"platform": platform.platform(), "cpu": model or platform.processor(), "cores": cores,
             "python": platform.python_version(), "load_average": list(os.getloadavg())}
@@ -257,6 +261,36 @@ def run_worker(c, timeout):
         if line.startswith(MARK):
             return json.loads(line[len(MARK):])
     return {"error": f"exit {proc.returncode}: {(proc.stderr.strip().splitlines() or ['?'])[-1]}"}
+
+
+def scene_argv(c):
+    """The scene script's command line of a package configuration (None: no scene run, a --skin
+    configuration, which the scenes do not expose)."""
+    if c["solver"] != "package" or c.get("skin") is not None:
+        return None
+    t_end = c["t_end"] if c["scene"] == "jets" else SCENE_POISEUILLE_T_END
+    argv = ["--dp", f"{c['dp']:g}", "--t-end", f"{t_end:g}", "--beta", c["beta"], "--precision", c["precision"],
+            "--arch", c["arch"], "--shifting", c.get("shifting") or "none", "--no-pictures",
+            "--snapshot-every", f"{t_end:g}"]
+    if c["scene"] == "jets":
+        argv += ["--c0", f"{SCENE_C0['jets']:g}"]
+    if c.get("integrator"):
+        argv += ["--integrator", c["integrator"]]
+    if c.get("threads"):
+        argv += ["--threads", str(c["threads"])]
+    return argv + (["--muscl"] if c["muscl"] else [])
+
+
+def run_scene_once(c, tmp):
+    """particle_steps_per_second of one scene run of configuration c, or {'error': ...}."""
+    from scene_speed import run_scene
+    argv = scene_argv(c)
+    scene = "jet_impact" if c["scene"] == "jets" else "poiseuille"
+    try:
+        s = run_scene(ROOT, scene, argv, os.path.join(tmp, key(c).replace("/", "_")))
+    except (RuntimeError, subprocess.TimeoutExpired) as e:
+        return {"error": str(e)}
+    return {"pss": s["particle_steps_per_second"]}
 
 
 def configs(a):
@@ -385,10 +419,12 @@ def fmt(x):
 
 
 def print_table(m, results, fixed=None):
-    print(f"machine: {m['platform']}, {m['cpu']}, {m['cores']} cores, load average at start "
+    print(f"machine: {m['platform']}, CPU {m['cpu']}, {m['cores']} cores, load average at start "
           f"{m['load_average'][0]:.2f}")
+    print("particle-steps/s: the timed window of the kernels in the worker; scene run: the median of the scene "
+          "script's own summary.json, as a user runs it")
     head = (f"{'scene':10} {'solver':12} {'dp':>7} {'particles':>9} {'prec':4} {'MUSCL':5} {'steps':>5} "
-            f"{'particle-steps/s median [min-max]':34} {'ms/step':>7} {'pairs/s':>8} {'MUSCLx':>6} {'speedup':>7} "
+            f"{'particle-steps/s median [min-max]':34} {'scene run':>9} {'ms/step':>7} {'pairs/s':>8} {'MUSCLx':>6} {'speedup':>7} "
             f"{'compile':>7} {'B/part':>6} {'RSS MB':>6} {'passes':>6}  phases %")
     print(head)
     print("-" * len(head))
@@ -410,7 +446,8 @@ def print_table(m, results, fixed=None):
         if res.get("skin") is not None:
             solver = f"{solver}+s{res['skin']:g}"
         print(f"{res['scene']:10} {solver:12} {res['dp']:>7g} {res['particles']:>9} {res['precision']:4} "
-              f"{'on' if res['muscl'] else 'off':5} {res['steps']:>5} {rng:34} {res['ms_per_step']:>7.3g} "
+              f"{'on' if res['muscl'] else 'off':5} {res['steps']:>5} {rng:34} {fmt(res.get('scene_run_pss')):>9} "
+              f"{res['ms_per_step']:>7.3g} "
               f"{fmt(res['pairs_per_s']):>8} "
               f"{fmt(res.get('muscl_cost_ratio')):>6} {fmt(res.get('speedup_vs_baseline')):>7} "
               f"{res['compile_seconds']:>7.2f} {res['field_bytes_per_particle']:>6.0f} "
@@ -507,6 +544,7 @@ def main(argv=None):
     ap.add_argument("--timeout", type=float, default=3600, help="seconds per worker process")
     ap.add_argument("--json", default=os.path.join("runs", "bench", "bench.json"), help="where the results go")
     ap.add_argument("--compare", help="an earlier --json output: print new/old per configuration")
+    ap.add_argument("--no-scene-runs", action="store_true", help="time the kernels only, not the scene runs beside them")
     a = ap.parse_args(argv)
     if a.t_start and a.t_end <= a.t_start:
         ap.error(f"--t-end ({a.t_end}) must be after --t-start ({a.t_start})")
@@ -525,6 +563,8 @@ def main(argv=None):
     m = machine()
     todo = configs(a)
     runs, failed, t0 = [], set(), time.perf_counter()
+    scene_runs = {}
+    scene_tmp = tempfile.mkdtemp(prefix="bench_scene_runs.")
     for rep in range(a.repeat):  # repeats outermost: a slow spell of the machine hits all alike
         for i, c in enumerate(todo):
             if key(c) in failed:  # failed once: its error is known, its time not worth spending again
@@ -536,7 +576,17 @@ def main(argv=None):
             if "error" in r:
                 failed.add(key(c))
                 print(f"    error: {r['error']}", file=sys.stderr)
+            elif not a.no_scene_runs and scene_argv(c) is not None:
+                sr = run_scene_once(c, scene_tmp)
+                scene_runs.setdefault(key(c), []).append(sr)
+                if "error" in sr:
+                    print(f"    scene run error: {sr['error']}", file=sys.stderr)
+    shutil.rmtree(scene_tmp, ignore_errors=True)
     results = summarize(runs)
+    for k, srs in scene_runs.items():
+        pss = [r["pss"] for r in srs if "pss" in r]
+        if pss and k in results:
+            results[k].update(scene_run_pss=statistics.median(pss), scene_run_pss_max=max(pss), scene_runs=len(pss))
     recompiles = []
     if a.recompile:
         stamp = int(time.time()) % 86400

@@ -38,7 +38,7 @@ from taichi_sph.interrupt import EXIT_TERMINATED  # noqa: E402 - standard librar
 TERM_GRACE = 20.0  # [s] a timed-out run has to end after SIGTERM before it is killed
 
 # spec keys that only change run-time values (or the outputs), not what a worker compiles
-RUN_TIME_KEYS = ("beta", "eta", "c0", "cfl", "pictures", "snapshots", "groups")
+RUN_TIME_KEYS = ("eta", "c0", "cfl", "pictures", "snapshots", "groups")
 
 
 def scheme_of(s):
