@@ -14,8 +14,10 @@ error messages are unchanged; tests/test_frontend_cache.py checks that. The memo
 everything the functions read, and they outlive ti.init, so a warm worker's later schemes find
 most positions already built.
 
-Written against Taichi 1.7; on a Taichi without these internals, enable() does nothing, and
-TAICHI_SPH_FRONTEND_CACHE=0 in the environment turns it off (to compare, or to rule it out).
+Written against Taichi 1.7 (WRITTEN_FOR): on any other version enable() does nothing, nor on a
+1.7 without these internals, and TAICHI_SPH_FRONTEND_CACHE=0 in the environment turns it off (to
+compare, or to rule it out). tests/test_frontend_cache.py fails when the internals it memoises
+change their source (INTERNALS_SHA1).
 """
 import functools
 import os
@@ -23,6 +25,9 @@ import textwrap
 import types
 
 _enabled = False
+WRITTEN_FOR = (1, 7)  # the Taichi major.minor whose frontend internals these memos reproduce
+# sha1 of inspect.getsource of what the memos stand in for, on Taichi 1.7.4
+INTERNALS_SHA1 = {"ASTTransformerContext.get_pos_info": "e5efd236a7f72457d95adf8556598e8e1c88be5d"}
 POSITION_TYPES = ("For", "While", "FunctionDef", "If")  # get_pos_info reads body[0] of these
 
 
@@ -31,7 +36,7 @@ def enable():
     global _enabled
     if _enabled:
         return True
-    if os.environ.get("TAICHI_SPH_FRONTEND_CACHE", "1") == "0":
+    if os.environ.get("TAICHI_SPH_FRONTEND_CACHE", "1") == "0" or not supported_taichi():
         return False
     try:
         from taichi.lang import kernel_impl
@@ -48,6 +53,16 @@ def enable():
     context.get_pos_info = _memo_positions(context.get_pos_info)
     _enabled = True
     return True
+
+
+def supported_taichi():
+    """Whether the installed Taichi is the version these memos were written for."""
+    try:
+        import taichi
+        version = tuple(taichi.__version__)
+    except (ImportError, TypeError):
+        return False
+    return version[:2] == WRITTEN_FOR
 
 
 def _memo_by_function(fn):

@@ -12,7 +12,9 @@ compiler contracts the arithmetic of the two loops differently (tests/test_neigh
 
 No truncation: each particle has `capacity` slots. A particle with more neighbours keeps its
 true count, and the loops traverse the grid for it instead: the same neighbours, only slower.
-`statistics()` reports the largest count and how many particles overflowed.
+`statistics()` reports the largest count and how many particles overflowed at the last build,
+and `overflows` over the run: the particles that overflowed, summed over every build since
+`reset_run_statistics()` (the solver resets it at each run's start; the run loop says so once).
 
 Skin (Verlet lists, SolverConfig.neighbour_skin): the list holds the candidates closer than
 support + skin at its build and records every particle's position then (`x_built`). As long as
@@ -74,6 +76,10 @@ class NeighbourList:
         self.x_built = ti.Vector.field(2, float, self.n)  # positions at the last build
         self.max_count = ti.field(ti.i32, ())
         self.overflowing = ti.field(ti.i32, ())
+        self.run_overflows = ti.field(ti.i32, ())  # overflowing particles summed over the run's builds
+
+    def reset_run_statistics(self):
+        self.run_overflows[None] = 0
 
     @ti.func
     def _record(self, i, j, r_ij, r, slot: ti.template()):
@@ -92,6 +98,8 @@ class NeighbourList:
             slot = 0
             self.grid.for_each_candidate(i, self._record, slot)
             self.count[i] = slot
+            if slot > self.capacity:  # rare: an atomic only then
+                ti.atomic_add(self.run_overflows[None], 1)
             self.x_built[i] = self.grid.x[i]
             if ti.static(self.refreshed):
                 self._partition(i)
@@ -191,7 +199,8 @@ class NeighbourList:
                 self.overflowing[None] += 1
 
     def statistics(self):
-        """{'capacity', 'max_neighbours', 'overflowing_particles'} of the last build."""
+        """{'capacity', 'max_neighbours', 'overflowing_particles'} of the last build, and
+        'overflows': overflowing particles summed over the run's builds."""
         self._statistics()
         return {"capacity": self.capacity, "max_neighbours": int(self.max_count[None]),
-                "overflowing_particles": int(self.overflowing[None])}
+                "overflowing_particles": int(self.overflowing[None]), "overflows": int(self.run_overflows[None])}

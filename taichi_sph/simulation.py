@@ -59,7 +59,8 @@ def parse(scene, argv=None):
 
 def _base_summary(scene, args, cfg, arch, solver):
     return {
-        "scene": scene.name, "dp": cfg.dp, "beta": cfg.beta, "eta": cfg.eta, "muscl": cfg.muscl,
+        "scene": scene.name, "dp": cfg.dp, "beta": cfg.beta,
+        "eta": cfg.eta if cfg.beta == "zhang" else None, "muscl": cfg.muscl,  # eta is zhang's alone (eq. 5)
         "c0": cfg.c0, "cfl": cfg.cfl, "integrator": cfg.integrator, "shifting": cfg.shifting, "h_factor": cfg.h_factor, "precision": args.precision,
         "arch": arch, "arch_requested": args.arch, "particles": solver.n,
         "fluid_particles": solver.n_fluid, "t_end": args.t_end,
@@ -129,15 +130,28 @@ def _run(scene, argv, ctx):
             args.out, extent=picture["extent"], vrange=_colour_range(args, picture), radius=picture["radius"],
             prefix=picture["field"], width=picture.get("width", 900), colorbar_label=picture["label"],
             cmap=picture.get("cmap", "viridis"),
-            title_lines=(f"{scene.name}   beta = {cfg.beta}" + (f"  eta = {cfg.eta:g}" if cfg.beta == "zhang" else ""),
-                         f"MUSCL {'on' if cfg.muscl else 'off'}   dp = {cfg.dp:g} m   h = {cfg.h_factor:g} dp"
-                         f"   c0 = {cfg.c0:g} m/s"))
+            title_lines=(f"{scene.name}   beta = {cfg.beta}" + (f"  eta = {cfg.eta:g}" if cfg.beta == "zhang" else "")
+                         + f"   MUSCL {'on' if cfg.muscl else 'off'}   shifting {cfg.shifting}",
+                         f"dp = {cfg.dp:g} m   h = {cfg.h_factor:g} dp   c0 = {cfg.c0:g} m/s   {cfg.integrator}"))
     compile_seconds = time.perf_counter() - t0
     progress = Progress(args.t_end, enabled=not args.quiet)
     compute_seconds = 0.0
     status, reason = "completed", None
 
+    overflow_said = []
+
+    def say_overflow_once():
+        """One line the first time the lists overflowed (their particles fall back to the grid)."""
+        n = 0 if overflow_said else int(solver.pairs.run_overflows[None])
+        if n > 0:
+            overflow_said.append(n)
+            print(f"{prog}: warning: by t = {solver.time:.6g} s, {n} particle(s) had more than "
+                  f"{solver.pairs.capacity} list candidates at a build and were served by the slower grid search "
+                  f"(SolverConfig.neighbour_capacity; the run's count: summary.json neighbour_list.overflows)",
+                  file=sys.stderr)
+
     def snapshot():
+        say_overflow_once()
         data = solver.particles.to_numpy()
         data.update(solver.free_surface.fields())  # for ParaView; the state is untouched
         writer.write(solver.time, solver.steps, data)
@@ -200,6 +214,7 @@ def _run(scene, argv, ctx):
         "particle_steps_per_second": solver.n * solver.steps / compute_seconds if compute_seconds > 0 else 0.0,
     })
     if status != "interrupted":  # an interrupt may have stopped Taichi mid-call: read no field then
+        say_overflow_once()
         summary.update({
             "max_cell_occupancy": int(solver.grid.max_occupancy[None]),
             "neighbour_cells": [solver.grid.nx, solver.grid.ny],
@@ -213,11 +228,17 @@ def _run(scene, argv, ctx):
         except Exception as e:
             status, reason = "error", f"post-processing failed: {type(e).__name__}: {e}"
             summary.update({"status": status, "stable": False, "reason": reason})
-    if frames is not None:
-        summary["gif"] = frames.finish()
+    if frames is not None:  # an interrupt (now or before) skips the frames not yet written and the GIF
+        summary["gif"] = frames.finish(stop=lambda: ctx.received)
         if frames.vrange is not None:
             summary["picture_range"] = list(frames.vrange)
+        if ctx.received and status == "completed":
+            summary["pictures"] = f"cut short: {ctx.reason} while the pictures were written"
     io.write_json_atomic(os.path.join(args.out, "summary.json"), summary)
+    if ctx.received and status == "completed":  # the run itself is whole; its GIF was not written
+        print(f"{prog}: {ctx.word} while writing the pictures; the run completed, {len(writer.entries)} snapshots "
+              f"kept in {writer.h5_path}", file=sys.stderr)
+        return ctx.exit_code
 
     if status == "unstable":
         print(f"{prog}: error: unstable at t = {solver.time:.6g} s, step {solver.steps}: {reason}; "
@@ -231,7 +252,7 @@ def _run(scene, argv, ctx):
         print(f"{prog}: error: {reason} (traceback in {args.out}/error.log)", file=sys.stderr)
         return EXIT_ERROR
     if not args.quiet and hasattr(scene, "report"):
-        print(scene.report(summary))
+        print(f"{scene.report(summary)}; shifting {cfg.shifting}, {cfg.integrator}; outputs in {args.out}")
     return 0
 
 

@@ -90,6 +90,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
     def _start_run(self, x, v, rho, kind):
         """The initial state and the host's record of a run at t = 0 (initialize() comes next)."""
         self.particles.load(x, v, rho, kind)
+        self.pairs.reset_run_statistics()
         self.list_builds = 0
         self._recording = None  # the host's copy of recording_beta[None] (None: to be written)
         self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0

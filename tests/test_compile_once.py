@@ -32,10 +32,10 @@ def _poiseuille(out, cache, *numbers, env=None):
 
 def test_other_c0_eta_and_cfl_compile_no_new_kernel(tmp_path):
     cache = tmp_path / "ticache"
-    first = _poiseuille(tmp_path / "a", cache, "--c0", "10", "--eta", "3", "--cfl", "0.25")
+    first = _poiseuille(tmp_path / "a", cache, "--beta", "zhang", "--c0", "10", "--eta", "3", "--cfl", "0.25")
     compiled = _kernels(cache)
     assert len(compiled) >= 10  # Taichi honoured TI_OFFLINE_CACHE_FILE_PATH and cached the scheme
-    second = _poiseuille(tmp_path / "b", cache, "--c0", "12", "--eta", "1", "--cfl", "0.2")
+    second = _poiseuille(tmp_path / "b", cache, "--beta", "zhang", "--c0", "12", "--eta", "1", "--cfl", "0.2")
     assert _kernels(cache) - compiled == set()  # every kernel of the second run came from the cache
     # ... and ran with its own numbers: a shorter time step (smaller CFL, larger c0), other results
     assert (first["c0"], first["eta"], first["cfl"]) == (10.0, 3.0, 0.25)

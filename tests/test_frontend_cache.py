@@ -89,3 +89,27 @@ def test_offline_cache_keys_are_unchanged(tmp_path):
     assert len(compiled) >= 10
     _poiseuille(tmp_path / "b", cache)
     assert _kernels(cache) == compiled
+
+
+def test_the_internals_are_those_it_was_written_for():
+    """Fails when Taichi's frontend changes what the memos stand in for: its version, the
+    source of get_pos_info, or how kernel_impl reads and fills a kernel's source lines."""
+    import hashlib
+
+    import taichi
+    from taichi.lang import kernel_impl
+    from taichi.lang.ast import ast_transformer_utils as utils
+    assert frontend_cache.supported_taichi() and tuple(taichi.__version__)[:2] == frontend_cache.WRITTEN_FOR
+    src = inspect.getsource(utils.ASTTransformerContext.get_pos_info)
+    assert hashlib.sha1(src.encode()).hexdigest() == frontend_cache.INTERNALS_SHA1["ASTTransformerContext.get_pos_info"]
+    text = inspect.getsource(kernel_impl)
+    assert "from taichi.lang._wrap_inspect import getsourcefile, getsourcelines" in text
+    assert "src = [textwrap.fill(line, tabsize=4, width=9999) for line in src]" in text
+
+
+def test_another_taichi_version_gets_no_memos(monkeypatch):
+    import taichi
+    monkeypatch.setattr(frontend_cache, "_enabled", False)
+    monkeypatch.setattr(taichi, "__version__", (1, 8, 0))
+    assert not frontend_cache.supported_taichi()
+    assert frontend_cache.enable() is False

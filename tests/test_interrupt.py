@@ -146,3 +146,25 @@ def test_a_signal_inside_a_deferred_block_comes_after_it(sig):
         assert seen == ["block ends", ("handler", sig)]
     finally:
         signal.signal(sig, previous)
+
+
+def test_ctrl_c_with_pictures_is_answered_at_once_and_keeps_them(tmp_path):
+    """Ctrl-C after 15 pictures: no GIF is assembled first (the run ends within a second of the
+    signal), the pictures written stay, and the summary says the GIF was not written."""
+    out = tmp_path / "pictures"
+    argv = [a for a in LONG_JETS if a != "--no-pictures"] + ["--out", str(out)]
+    with scene_process(argv) as proc:
+        deadline = time.time() + 180
+        while time.time() < deadline and proc.poll() is None:
+            if len([n for n in os.listdir(out) if n.endswith(".png")] if out.exists() else []) >= 16:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, proc.stderr.read()
+        t0 = time.time()
+        proc.send_signal(signal.SIGINT)
+        s, _ = _assert_interrupted_cleanly(proc, out)
+        answered = time.time() - t0
+    assert answered < 1.0, answered
+    pngs = sorted(n for n in os.listdir(out) if n.endswith(".png"))
+    assert len(pngs) >= 16 and s["gif"] is None and not (out / "pressure.gif").exists()
+    assert not any(".tmp" in name for name in os.listdir(out))

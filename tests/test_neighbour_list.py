@@ -111,11 +111,46 @@ def test_solver_results_do_not_depend_on_the_capacity():
         code, msg = s.advance(0.01)
         assert code == 0, msg
         st = s.particles.to_numpy()
-        states.append((st, s.pairs.statistics()))
+        states.append((st, dict(s.pairs.statistics(), builds=s.list_builds)))
     (a, sa), (b, sb), (c, sc) = states
     assert sa["overflowing_particles"] == 0 and sb["overflowing_particles"] == len(a["id"])
+    # over the run: every particle at every build with capacity 4, none with the default
+    assert sa["overflows"] == 0 and sb["overflows"] == len(a["id"]) * sb["builds"]
+    assert sc["overflowing_particles"] <= sc["overflows"] < sb["overflows"]
     assert 0.1 * len(a["id"]) < sc["overflowing_particles"] < 0.9 * len(a["id"])  # a mix
     for other in (b, c):
         np.testing.assert_array_equal(a["id"], other["id"])  # the same binning and permutation
         for key, scale in (("position", 1.0), ("velocity", 1.0), ("density", 1000.0), ("pressure", 2e4)):
             np.testing.assert_allclose(a[key], other[key], rtol=0, atol=1e-12 * scale)
+
+
+OVERFLOWING_RUN = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from jet_impact import JetImpact
+from taichi_sph import simulation
+
+class FewSlots(JetImpact):
+    def build(self, args):
+        cfg, *state = super().build(args)
+        cfg.neighbour_capacity = 8  # far fewer than the ~50 candidates: every particle overflows
+        return (cfg, *state)
+
+sys.exit(simulation.run(FewSlots(), sys.argv[2:]))
+"""
+
+
+def test_a_run_says_once_that_its_lists_overflowed(tmp_path):
+    import json
+    import os
+    import subprocess
+    import sys
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    proc = subprocess.run([sys.executable, "-c", OVERFLOWING_RUN, os.path.join(root, "scenes"), "--dp", "0.04",
+                           "--t-end", "0.004", "--snapshot-every", "0.001", "--no-pictures", "--quiet",
+                           "--out", str(tmp_path)], capture_output=True, text=True, cwd=root, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    said = [line for line in proc.stderr.splitlines() if "grid search" in line]
+    assert len(said) == 1 and "more than 8 list candidates" in said[0]  # once, though 5 snapshots saw it
+    stats = json.loads((tmp_path / "summary.json").read_text())["neighbour_list"]
+    assert stats["capacity"] == 8 and stats["overflows"] >= stats["overflowing_particles"] > 0

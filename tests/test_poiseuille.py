@@ -43,6 +43,7 @@ def test_summary_and_outputs(runs):
                 "stable", "l2_error", "linf_error"):
         assert key in s, key
     assert s["stable"] is True and s["status"] == "completed"
+    assert s["eta"] is None and runs["zhang"][1]["eta"] == 3.0  # eta is zhang's alone (eq. 5)
     assert s["fluid_particles"] == 10 * 25 and s["particles"] == 10 * (25 + 2 * 4)
     assert s["linf_error"] >= s["l2_error"] > 0
     prof = np.loadtxt(out / "error_profile.csv", delimiter=",", skiprows=1)
@@ -122,3 +123,11 @@ def test_energy_balance(runs):
         d_phys = 16 * 1000 * 1e-3 * 1.0 * 0.4 / 3
         assert res[b] == pytest.approx((d["energy_ratio"] - 1) * e0 / (d_phys * 1.0), rel=1e-9)
     assert -0.1 < res["new"] < 0 and -5 < res["zhang"] < -0.5 and res["c0"] < -10, res
+
+
+def test_the_result_line_names_the_scheme_and_the_folder(tmp_path):
+    proc = run_script("scenes/poiseuille.py", "--dp", str(DP), "--t-end", "0.02", "--out", str(tmp_path),
+                      "--no-pictures", "--shifting", "delta-plus", "--integrator", "symplectic")
+    assert proc.returncode == 0, proc.stderr
+    line = proc.stdout.strip().splitlines()[-1]
+    assert "beta=new" in line and "shifting delta-plus, symplectic" in line and line.endswith(f"outputs in {tmp_path}")

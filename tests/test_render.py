@@ -239,6 +239,23 @@ def test_frame_renderer_constant_range_pngs_and_gif(tmp_path):
     assert frames[0].shape[:2] == imgs[0].shape[:2]
 
 
+def test_the_gif_shows_each_frame_in_its_colours_and_an_interrupt_leaves_none(tmp_path):
+    """One palette for all frames (the first frame and the whole map): a later frame whose values
+    span the map, absent from the first, keeps its colours in the GIF to a few levels."""
+    import imageio.v2 as iio
+    rng = np.random.default_rng(3)
+    pos = rng.uniform([0.1, 0.1], [1.9, 0.9], size=(400, 2))
+    fr = render.FrameRenderer(tmp_path, extent=EXT, vrange=(0.0, 1.0), radius=0.04, width=W, title_lines=["run"])
+    fr.frame(pos, np.full(400, 0.5), time=0.0)  # one colour of the map only
+    last = fr.frame(pos, rng.uniform(0, 1, 400), time=0.1)  # all of them
+    assert fr.finish(stop=lambda: True) is None  # interrupted: nothing written, nothing left over
+    assert sorted(os.listdir(tmp_path)) == ["pressure_0000.png", "pressure_0001.png"]
+    gif = iio.mimread(fr.finish())
+    png = iio.imread(last)[..., :3].astype(int)
+    diff = np.abs(gif[1][..., :3].astype(int) - png).max(axis=2)
+    assert np.percentile(diff, 99) <= 8 and np.mean(diff) < 3  # Pillow's palette lookup: ~3 levels
+
+
 def test_frame_renderer_prefix(tmp_path):
     fr = render.FrameRenderer(str(tmp_path), extent=EXT, vrange=(0, 1), radius=0.02, width=120,
                               prefix="velocity")

@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tools"))
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
 import study  # noqa: E402
 
 GOOD = study.spec("poiseuille", 0.04, "new", t_end=0.005)
@@ -73,3 +74,32 @@ def test_longest_runs_are_started_first():
     first, last = specs[order[0]], specs[order[-1]]
     assert first["scene"] == "poiseuille" and first["dp"] == 0.01 and first["muscl"]
     assert study.estimated_seconds(last) < 2.0  # a short one: the jets to 0.03 s or a coarse channel
+
+
+def test_ctrl_c_twice_is_one_line_and_exit_130(tmp_path):
+    """Ctrl-C (to the whole foreground group, as a terminal sends it), then a second one while
+    the runs end: exit 130, one line saying so, no traceback; the runs finished are kept."""
+    import signal
+    import subprocess
+    import time
+    out = tmp_path / "study"
+    proc = subprocess.Popen([sys.executable, os.path.join(ROOT, "tools", "study.py"), "--matrix", "smoke",
+                             "--out", str(out), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=ROOT, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.time() + 180
+        while time.time() < deadline and not (out / "workers.log").exists():
+            time.sleep(0.1)
+        time.sleep(3.0)  # the workers are running
+        os.killpg(proc.pid, signal.SIGINT)
+        time.sleep(0.2)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("study: interrupted"), err

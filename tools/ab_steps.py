@@ -19,6 +19,9 @@ guards outside the step (an older Solver.check), it is guarded before every step
 advance() did:
 
     python tools/ab_steps.py --scene jets --dp 0.005 --threads 2 --a-rev 650365c
+    python tools/ab_steps.py --scene jets --dp 0.005 --threads 2 --a-rev 650365c --b-rev e7c6f9e   # history
+
+--b-rev does the same for solver B (default: this tree).
 
 The two solvers' fields live side by side in one ti.init, so each compiles its kernels in this
 process (Taichi keys its offline cache by the field tree) before the timing: seconds to a minute.
@@ -37,7 +40,9 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-for _p in (ROOT, os.path.join(ROOT, "scenes"), os.path.join(ROOT, "tools")):
+sys.path.insert(0, ROOT)
+from taichi_sph import paths  # noqa: E402
+for _p in (paths.scenes_dir(), paths.tools_dir()):
     if _p not in sys.path:
         sys.path.insert(0, _p)
 
@@ -126,10 +131,11 @@ def run(args):
     import taichi as ti
     from taichi_sph.solver import Solver
     classes = {"A": Solver, "B": Solver}
-    if args.a_rev:
-        classes["A"], cfgs["A"], lacking = revision_solver(args.a_rev, cfgs["A"], args.cache)
-        if lacking:
-            print(f"A ({args.a_rev}) has no SolverConfig field {', '.join(lacking)}: left out", file=sys.stderr)
+    for k, rev in (("A", args.a_rev), ("B", args.b_rev)):
+        if rev:
+            classes[k], cfgs[k], lacking = revision_solver(rev, cfgs[k], args.cache)
+            if lacking:
+                print(f"{k} ({rev}) has no SolverConfig field {', '.join(lacking)}: left out", file=sys.stderr)
     solvers = {k: classes[k](c, x, v, rho, kind) for k, c in cfgs.items()}
     for s in solvers.values():
         code, msg = s.initialize()
@@ -176,7 +182,8 @@ def main(argv=None):
     ap.add_argument("--block-steps", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=20, help="untimed steps of each solver first")
     ap.add_argument("--a-rev", help="solver A from this earlier commit's code (git revision)")
-    ap.add_argument("--cache", default=os.path.join(ROOT, "runs", "compare"), help="where --a-rev's checkout is kept")
+    ap.add_argument("--b-rev", help="solver B from this commit's code (default: this tree)")
+    ap.add_argument("--cache", default=os.path.join(ROOT, "runs", "compare"), help="where the revisions' checkouts are kept")
     ap.add_argument("--json", help="write the result here too")
     args = ap.parse_args(argv)
     try:
@@ -197,7 +204,8 @@ def main(argv=None):
         return 1
     for k in ("A", "B"):
         c = ", ".join(f"{f}={v}" for f, v in r[k]["config"].items())
-        rev = f" [{args.a_rev}]" if k == "A" and args.a_rev else ""
+        rev = {"A": args.a_rev, "B": args.b_rev}[k]
+        rev = f" [{rev}]" if rev else ""
         print(f"{k}{rev}: {r[k]['particles']} particles, ms a step min {r[k]['min_ms']:.3f} median {r[k]['median_ms']:.3f}, "
               f"{r[k]['list_builds']} list builds in {r[k]['steps']} steps ({c})")
     s = r["speedup_b_over_a"]

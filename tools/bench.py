@@ -50,9 +50,10 @@ Derived figures:
               it together with the sizes it was fitted on;
   recompile   --recompile: after the repeats, ONE more process per configuration with another c0
               (the scene's c0 x (1.05 + 0.001 i) + (seconds of the day) x 1e-7, i the
-              configuration's index: a value no earlier run has used, so no cache holds its
-              kernels); its compile seconds as above, and the c0 it used. Today's kernels bake c0
-              in, so this is a full compile of a scheme seen before with other numbers.
+              configuration's index: a value no earlier run has used); its compile seconds as
+              above, and the c0 it used. c0 is a run-time value of the kernels
+              (taichi_sph/run_parameters.py), so this is what a second run of a scheme compiled
+              before costs with other numbers: the offline cache's loads, not a compile.
 --skin S sets SolverConfig.neighbour_skin = S (in dp) in the worker (a configuration fails if
 SolverConfig has no such field); the key gets /skin-S only when it is set, so that JSON files
 without it still --compare.
@@ -71,7 +72,9 @@ import time
 import types
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-for p in (ROOT, os.path.join(ROOT, "scenes"), os.path.join(ROOT, "tools")):
+sys.path.insert(0, ROOT)
+from taichi_sph import paths  # noqa: E402
+for p in (paths.scenes_dir(), paths.tools_dir()):
     sys.path.insert(0, p)
 
 JET_SIZES = (0.0115, 0.005, 0.0025, 0.00115)  # 10092, 53200, 213600, 1009200 particles
@@ -287,7 +290,7 @@ def run_scene_once(c, tmp):
     argv = scene_argv(c)
     scene = "jet_impact" if c["scene"] == "jets" else "poiseuille"
     try:
-        s = run_scene(ROOT, scene, argv, os.path.join(tmp, key(c).replace("/", "_")))
+        s = run_scene(None, scene, argv, os.path.join(tmp, key(c).replace("/", "_")))
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         return {"error": str(e)}
     return {"pss": s["particle_steps_per_second"]}

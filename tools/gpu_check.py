@@ -18,7 +18,9 @@ import sys
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SCENE = os.path.join(ROOT, "scenes", "jet_impact.py")
+sys.path.insert(0, ROOT)
+from taichi_sph import paths  # noqa: E402
+SCENE = paths.scene_script("jet_impact")
 
 
 def run(arch, precision, dp, t_end, out, muscl=True, extra=()):

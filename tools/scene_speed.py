@@ -7,7 +7,8 @@ loop, Taichi's compilation excluded). tools/bench.py and tools/compare_commit.py
     cpu_model()                                                              -> "AMD EPYC ..."
 
 `root` is a checkout of this project (the working tree, or an older commit's clone): its own
-scenes/<scene>.py runs, with its own taichi_sph. Flags that an older checkout's scene does not
+scenes/<scene>.py runs, with its own taichi_sph; None: the scenes of the taichi_sph installed
+(taichi_sph/paths.py). Flags that an older checkout's scene does not
 know are left out (supported_flags), so one command line serves the whole history.
 """
 import json
@@ -30,9 +31,17 @@ def cpu_model():
     return platform.processor() or "unknown CPU"
 
 
+def scene_script(root, scene):
+    """root's scenes/<scene>.py (root None: the installed package's)."""
+    if root is None:
+        from taichi_sph import paths
+        return paths.scene_script(scene)
+    return os.path.join(root, "scenes", f"{scene}.py")
+
+
 def supported_flags(root, scene, python=None):
     """The --flags that root's scenes/<scene>.py lists in its --help."""
-    script = os.path.join(root, "scenes", f"{scene}.py")
+    script = scene_script(root, scene)
     proc = subprocess.run([python or sys.executable, script, "--help"], capture_output=True, text=True, cwd=root,
                           timeout=300)
     if proc.returncode != 0:
@@ -63,9 +72,9 @@ def run_scene(root, scene, argv, out, python=None, timeout=3600):
     """Runs root's scenes/<scene>.py with argv (plus --out out --quiet) in a process of its own
     and returns its summary.json, with 'exit_code' added; raises RuntimeError when the run
     wrote no summary or did not complete."""
-    script = os.path.join(root, "scenes", f"{scene}.py")
+    script = scene_script(root, scene)
     cmd = [python or sys.executable, script, *argv, "--out", out, "--quiet"]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=root, timeout=timeout)
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=root or os.path.dirname(script), timeout=timeout)
     path = os.path.join(out, "summary.json")
     if not os.path.exists(path):
         raise RuntimeError(f"{scene} exit {proc.returncode}, no summary: "

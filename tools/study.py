@@ -23,6 +23,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from taichi_sph import paths  # noqa: E402
 from taichi_sph.progress import Progress  # noqa: E402
 from study_workers import run_pool  # noqa: E402
 
@@ -72,7 +73,7 @@ def run_id(s):
 
 
 def command(s, out_dir, threads):
-    cmd = [sys.executable, os.path.join(ROOT, "scenes", f"{s['scene']}.py"), "--dp", repr(s["dp"]),
+    cmd = [sys.executable, paths.scene_script(s["scene"]), "--dp", repr(s["dp"]),
            "--t-end", repr(s["t_end"]), "--beta", s["beta"], "--eta", repr(s["eta"]),
            "--out", out_dir, "--quiet", "--threads", str(threads)]
     if s["muscl"]:
@@ -218,6 +219,7 @@ def run_matrix(specs, root, workers=None, threads=1, retry_failed=False, dask=No
                timeout=None, isolated=False):
     """Runs what is not finished yet; returns the rows of all specs, in matrix order. Locally on
     warm workers (study_workers.py), or with `isolated` each run in a process of its own."""
+    root = os.path.abspath(root)  # the workers run elsewhere (study_workers.py)
     os.makedirs(root, exist_ok=True)
     rows, todo = {}, []
     for i, s in enumerate(specs):
@@ -376,8 +378,15 @@ def main(argv=None):
                    "workers that keep the kernels they compiled for the next runs of a scheme)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
-    rows = run_matrix(build_matrix(args.matrix), args.out, args.workers, args.threads, args.retry_failed,
-                      args.dask, args.quiet, args.timeout, args.isolated)
+    try:
+        rows = run_matrix(build_matrix(args.matrix), args.out, args.workers, args.threads, args.retry_failed,
+                          args.dask, args.quiet, args.timeout, args.isolated)
+    except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: the runs under way ended; one line, no traceback
+        from study_workers import Terminated
+        word, code = ("terminated", 143) if isinstance(e, Terminated) else ("interrupted", 130)
+        print(f"{chr(10) if sys.stderr.isatty() else ''}study: {word}; the finished runs are kept in {args.out}, the same command resumes",
+              file=sys.stderr)
+        return code
     bad = [r for r in rows if r["status"] == "failed"]
     if not args.quiet:
         print(f"study: {len(rows)} runs in {args.out}/results.csv; {len(bad)} failed", file=sys.stderr)

@@ -171,7 +171,7 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
 
     def on_sigterm(signum, frame):  # SIGTERM to the study: its runs end as at Ctrl-C
         terminated.append(signum)
-        raise KeyboardInterrupt
+        raise Terminated
 
     on_term = None
     if threading.current_thread() is threading.main_thread():
@@ -184,17 +184,18 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
                 pass
     except KeyboardInterrupt:
         stopping.set()
-        for w in live:  # each ends after its run, which the same Ctrl-C ends (SIGTERM: sent on)
-            with contextlib.suppress(OSError, ValueError):
-                if terminated and w.alive:
-                    w.proc.terminate()
-                w.proc.stdin.close()
-        deadline = time.perf_counter() + 60
-        for f in finished:
-            f.wait(max(0.0, deadline - time.perf_counter()))
-        for w in live:  # a worker the interrupt did not reach (Ctrl-C to this process alone)
-            if w.alive:
-                w.stop(kill=True)
+        with signals_noted():  # a second Ctrl-C while the runs end must not cut the ending short
+            for w in live:  # each ends after its run, which the same Ctrl-C ends (SIGTERM: sent on)
+                with contextlib.suppress(OSError, ValueError):
+                    if terminated and w.alive:
+                        w.proc.terminate()
+                    w.proc.stdin.close()
+            deadline = time.perf_counter() + 60
+            for f in finished:
+                f.wait(max(0.0, deadline - time.perf_counter()))
+            for w in live:  # a worker the interrupt did not reach (Ctrl-C to this process alone)
+                if w.alive:
+                    w.stop(kill=True)
         raise
     finally:
         if on_term is not None:
@@ -205,11 +206,30 @@ def run_pool(jobs, workers, done, timeout=None, log_path=None):
         raise errors[0]
 
 
+class Terminated(KeyboardInterrupt):
+    """The study was sent SIGTERM (exit 143 rather than Ctrl-C's 130)."""
+
+
+@contextlib.contextmanager
+def signals_noted():
+    """SIGINT and SIGTERM only noted for the duration of the block (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, lambda s, f: None) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 # ------------------------------------------------------------------ the worker's side
 def _scene_class(name, cache):
     """The scene class of scenes/<name>.py (its module's SCENE), imported once a worker."""
     if name not in cache:
-        path = os.path.join(ROOT, "scenes", f"{name}.py")
+        from taichi_sph import paths
+        path = paths.scene_script(name)
         spec = importlib.util.spec_from_file_location(f"scene_{name}", path)
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
