@@ -119,7 +119,9 @@ class RunInterrupts:
             if out is None:  # not parsed yet: the folder the command line names
                 out = self._out_from_argv()
                 os.makedirs(out, exist_ok=True)
-                outputs.clear_run_outputs(out)
+                outputs.set_aside_completed_run(out)
+            kept = outputs.restore_previous_run(out)  # a completed run there stays whole
+            out = kept or out
             summary = dict(self.summary)
             summary.update({"status": "interrupted", "stable": None, "steps": 0, "time_reached": 0.0,
                             "snapshots": 0, "reason": f"{self.reason} during {self.phase}"})

@@ -53,7 +53,7 @@ def parse(scene, argv=None):
         cli.prepare_out_dir(args.out)
     except ConfigError as e:
         cli.fail(prog, str(e))
-    outputs.clear_run_outputs(args.out)
+    outputs.set_aside_completed_run(args.out)  # a completed run's outputs come back if this one is interrupted
     return args, (cfg, x, v, rho, kind)
 
 
@@ -235,6 +235,10 @@ def _run(scene, argv, ctx):
         if ctx.received and status == "completed":
             summary["pictures"] = f"cut short: {ctx.reason} while the pictures were written"
     io.write_json_atomic(os.path.join(args.out, "summary.json"), summary)
+    # an interrupted run over a completed one: that one back, this one's outputs beside it
+    kept = outputs.restore_previous_run(args.out) if status == "interrupted" else None
+    if status != "interrupted":
+        outputs.discard_previous_run(args.out)
     if ctx.received and status == "completed":  # the run itself is whole; its GIF was not written
         print(f"{prog}: {ctx.word} while writing the pictures; the run completed, {len(writer.entries)} snapshots "
               f"kept in {writer.h5_path}", file=sys.stderr)
@@ -245,7 +249,8 @@ def _run(scene, argv, ctx):
               f"{len(writer.entries)} snapshots kept in {writer.h5_path}", file=sys.stderr)
         return EXIT_UNSTABLE
     if status == "interrupted":
-        print(f"{prog}: {ctx.word} at t = {solver.time:.6g} s; {len(writer.entries)} snapshots kept",
+        where = f" in {kept}; the completed run in {args.out} is untouched" if kept else ""
+        print(f"{prog}: {ctx.word} at t = {solver.time:.6g} s; {len(writer.entries)} snapshots kept{where}",
               file=sys.stderr)
         return ctx.exit_code
     if status == "error":

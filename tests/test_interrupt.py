@@ -168,3 +168,34 @@ def test_ctrl_c_with_pictures_is_answered_at_once_and_keeps_them(tmp_path):
     pngs = sorted(n for n in os.listdir(out) if n.endswith(".png"))
     assert len(pngs) >= 16 and s["gif"] is None and not (out / "pressure.gif").exists()
     assert not any(".tmp" in name for name in os.listdir(out))
+
+
+@pytest.mark.parametrize("when", ["start-up", "loop"])
+def test_an_interrupted_rerun_leaves_the_completed_run_whole(tmp_path, when):
+    """A completed run, then a rerun into its folder interrupted (while Taichi loads, or after a
+    snapshot): the completed run's files are there byte for byte, the interrupted run's beside
+    them in interrupted_run/, and nothing set aside is left over."""
+    out = tmp_path / "run"
+    done = subprocess.run([sys.executable, "scenes/jet_impact.py", "--dp", "0.04", "--t-end", "0.004", "--quiet",
+                           "--no-pictures", "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    before = {n: (out / n).read_bytes() for n in os.listdir(out)}
+    with scene_process(LONG_JETS + ["--out", str(out)]) as proc:
+        if when == "loop":
+            deadline = time.time() + 120
+            while time.time() < deadline and not (out / "interrupted_run").exists():
+                if (out / ".previous_run").exists() and (out / "particles.xmf").exists() \
+                        and (out / "particles.xmf").read_text().count("<Grid Name=\"t") >= 2:
+                    break
+                time.sleep(0.1)
+        else:
+            time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    after = {n: (out / n).read_bytes() for n in os.listdir(out) if (out / n).is_file()}
+    assert after == before  # the completed run, whole
+    assert sorted(n for n in os.listdir(out) if not (out / n).is_file()) == ["interrupted_run"]
+    s = json.loads((out / "interrupted_run" / "summary.json").read_text())
+    assert s["status"] == "interrupted"
