@@ -110,7 +110,7 @@ class JetImpact:
         xs = pos[band, 0][order]
         ps = data["pressure"][fluid][band][order] / self.p_ref
         # appended: a long run's file grows linearly, never rewritten whole
-        io.append_csv(os.path.join(solver.out_dir, "axis_pressure.csv"), ["time", "x", "p_nondim"],
+        io.append_csv(os.path.join(solver.out_dir, "axis_pressure.csv"), ["time_s", "x_m", "p_over_rho0_c0_U"],
                       [np.full(len(xs), t), xs, ps])
 
     def contact_gap(self, data):

@@ -106,7 +106,7 @@ class Poiseuille:
         u = data["velocity"][fluid, 0]
         y, u, u_exact, err = simulation.error_profile(y, u, self.exact_u(y), self.u_max)
         out = solver.out_dir
-        io.write_csv(os.path.join(out, "error_profile.csv"), ["y", "u", "u_exact", "u_error_over_umax"],
+        io.write_csv(os.path.join(out, "error_profile.csv"), ["y_m", "u_m_per_s", "u_exact_m_per_s", "u_error_over_umax"],
                      [y, u, u_exact, err])
         result = {"l2_error": float(np.sqrt(np.mean(err ** 2))), "linf_error": float(np.max(np.abs(err))),
                   "nu": self.nu, "reynolds": self.reynolds}
@@ -114,7 +114,7 @@ class Poiseuille:
             stats = solver.beta_statistics()
             yb = data["position"][fluid, 1]
             order = np.argsort(yb, kind="stable")
-            io.write_csv(os.path.join(out, "beta_profile.csv"), ["y", "beta_min", "beta_max", "beta_mean", "pairs"],
+            io.write_csv(os.path.join(out, "beta_profile.csv"), ["y_m", "beta_min_m_per_s", "beta_max_m_per_s", "beta_mean_m_per_s", "pairs"],
                          [yb[order]] + [stats[k][fluid][order] for k in ("min", "max", "mean", "count")])
         return result
 

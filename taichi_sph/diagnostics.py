@@ -1,21 +1,22 @@
 """Stability diagnostics of a run, measured at every snapshot (never inside the time step):
-energy, particle disorder (clumps and voids), pressure noise and tension.
+energy, particle disorder (clumps and voids), pressure noise and tension (docs/stability.md).
 
 One device kernel walks the solver's neighbour list with the CURRENT positions (the list was
 built at the last step's mid-step positions and covers the whole kernel support, far more than
 the 1.5 dp the nearest-neighbour figures need; nothing is re-binned, so the state and the
 round-off of later steps are untouched). It writes per-particle figures; the host reduces them,
-and computes the energy, in f64 from the snapshot's arrays. Columns of diagnostics.csv, one row
-a snapshot:
+and computes the energy and the voids (voids.py), in f64 from the snapshot's arrays. Columns of
+diagnostics.csv, one row a snapshot, appended as it is taken:
 
   energy_ratio            E/E0, E = sum over fluid of m (|v|^2/2 + e(rho)), e the elastic
                           energy of the linear EOS per unit mass (elastic_energy); E0 at t = 0
   min_neighbour_distance  the closest pair involving a fluid particle, over dp
   clumped_fraction        fluid particles whose nearest neighbour is closer than CLUMP_DISTANCE dp
-  void_fraction           interior fluid particles (is_interior) whose nearest neighbour is
-                          farther than VOID_DISTANCE dp, over the interior particles
-  pressure_noise          RMS over fluid of p_i minus the Shepard average of p over i's
-                          neighbours (shepard_average), over the scene's reference pressure
+  void_fraction           area of the holes the particles enclose (each covering a disc of 0.75 dp,
+                          voids.void_fraction), over the fluid's area n_fluid dp^2
+  pressure_noise          RMS over fluid of p_i minus the value at r_i of the weighted quadratic
+                          least-squares fit of p over i's neighbours (fit_residual), over the
+                          scene's reference pressure: 0 on any quadratic field, surfaces included
   tension_fraction        fluid particles with p < 0
   min_pressure            min of p over fluid, over the reference pressure
   contact_gap             scenes with a contact plane (jets, contact_gap): the widest gap
@@ -33,16 +34,15 @@ import os
 import numpy as np
 import taichi as ti
 
-from . import io
-from .kernel import kernel_gradient_factor, wendland_c2
+from . import io, voids
+from .kernel import wendland_c2
 from .particles import FLUID
 
 CLUMP_DISTANCE = 0.5        # [dp] nearest neighbour closer than this: clumped
-VOID_DISTANCE = 1.5         # [dp] interior particle whose nearest neighbour is farther: a void
-INTERIOR_DIVERGENCE = 1.5   # div r = 2 in the bulk (2D), 1.18 on a lattice's edge row, 1.63 on the next
-CENTRED = 0.25              # [dp] neighbours' centroid this close: surrounded (0.72 dp on an edge row)
-# a run is `degraded` from the first snapshot where one of these is exceeded (README, Diagnostics)
-THRESHOLDS = {"clumped_fraction": 0.05, "void_fraction": 0.02, "pressure_noise": 0.05}
+FIT_RIDGE = 1e-6            # of sum w on the fit's diagonal (its moments are ~0.3 sum w in the bulk, d in h)
+# a run is `degraded` from the first snapshot where one of these is exceeded; docs/stability.md gives the
+# distributions on clean and disordered runs that set them (void: clean <= 0.006, disordered >= 0.018)
+THRESHOLDS = {"clumped_fraction": 0.05, "void_fraction": 0.01, "pressure_noise": 0.05}
 COLUMNS = ("time", "step", "energy_ratio", "min_neighbour_distance", "clumped_fraction", "void_fraction",
            "pressure_noise", "tension_fraction", "min_pressure", "contact_gap", "energy_balance_residual")
 # summary: the extreme over the run of each column, in the direction that means worse
@@ -71,28 +71,74 @@ def energy(velocity, density, mass, rho0, c0):
     return float(mass * np.sum(0.5 * np.sum(v * v, axis=1) + elastic_energy(density, rho0, c0)))
 
 
+FIT_TERMS = 6  # 1, dx, dy, dx^2, dx dy, dy^2
+
+
 @ti.func
-def shepard_average(sum_wp, sum_w, own):
-    """sum_j V_j W_ij p_j / sum_j V_j W_ij over the neighbours j (Shepard); `own` without any."""
-    avg = own
-    if sum_w > 0.0:
-        avg = sum_wp / sum_w
-    return avg
+def fit_terms(d):
+    """The quadratic fit's basis at the offset d = (r_j - r_i)/h."""
+    return ti.Vector([1.0, d[0], d[1], d[0] * d[0], d[0] * d[1], d[1] * d[1]])
 
 
-PROBE_FIGURES = ("nearest", "p_avg", "p", "div_r", "offset")  # NeighbourhoodProbe.measure, in its columns
+@ti.func
+def solve_spd(m, rhs):
+    """x with m x = rhs, m symmetric positive definite (FIT_TERMS x FIT_TERMS), by Cholesky
+    m = L L^T and two triangular solves (unrolled at compile time)."""
+    n = ti.static(FIT_TERMS)
+    low = ti.Matrix.zero(float, n, n)
+    for j in ti.static(range(n)):
+        s = m[j, j]
+        for k in ti.static(range(j)):
+            s -= low[j, k] * low[j, k]
+        low[j, j] = ti.sqrt(ti.max(s, 1e-30))
+        for i in ti.static(range(j + 1, n)):
+            t = m[i, j]
+            for k in ti.static(range(j)):
+                t -= low[i, k] * low[j, k]
+            low[i, j] = t / low[j, j]
+    y = ti.Vector.zero(float, n)
+    for i in ti.static(range(n)):
+        t = rhs[i]
+        for k in ti.static(range(i)):
+            t -= low[i, k] * y[k]
+        y[i] = t / low[i, i]
+    x = ti.Vector.zero(float, n)
+    for i in ti.static(range(n - 1, -1, -1)):
+        t = y[i]
+        for k in ti.static(range(i + 1, n)):
+            t -= low[k, i] * x[k]
+        x[i] = t / low[i, i]
+    return x
+
+
+@ti.func
+def fit_residual(normal, rhs):
+    """p_i - q(r_i) of the weighted least-squares quadratic q(r_j) = p_i + c . fit_terms(d_j)
+    fitted to i's neighbours j (i left out), from normal = sum_j w_j t_j t_j^T and rhs = sum_j
+    w_j t_j (p_j - p_i), t_j = fit_terms(d_j): -c_0. FIT_RIDGE * sum_j w_j on the diagonal but
+    the constant's keeps the system definite where the neighbours leave a term undetermined
+    (a filament one particle thick, a droplet of a few). 0 without neighbours."""
+    res = 0.0
+    sw = normal[0, 0]
+    if sw > 0.0:
+        ridged = normal + FIT_RIDGE * sw * ti.Matrix.identity(float, FIT_TERMS)
+        ridged[0, 0] = sw
+        res = -solve_spd(ridged, rhs)[0]
+    return res
+
+
+PROBE_FIGURES = ("nearest", "p_fit", "p")  # NeighbourhoodProbe.measure, in its columns
 
 
 @ti.data_oriented
 class NeighbourhoodProbe:
-    """Per-particle nearest-neighbour distance, Shepard average of p, position divergence and
-    neighbours' centroid, from the solver's neighbour list and current state (in the run's
-    precision)."""
+    """Per-particle nearest-neighbour distance and local quadratic fit of p, from the solver's
+    neighbour list and current state (in the run's precision)."""
 
     def __init__(self, solver):
         self.solver = solver
-        self.ProbeAcc = ti.types.struct(r_min=float, w=float, wp=float, div=float,
-                                        centroid=ti.types.vector(2, float))
+        self.ProbeAcc = ti.types.struct(r_min=float, p_i=float, normal=ti.types.matrix(FIT_TERMS, FIT_TERMS, float),
+                                        rhs=ti.types.vector(FIT_TERMS, float))
 
     @classmethod
     def of(cls, solver):
@@ -110,74 +156,61 @@ class NeighbourhoodProbe:
         return self.solver.particles.p[j]
 
     @ti.func
-    def _volume(self, j):
-        S = self.solver
-        P = S.particles
-        rho = S.dens[j]  # walls: the extrapolated density
-        if P.kind[j] == FLUID:
-            rho = P.rho[j]
-        return S.prm.mass[None] / rho
-
-    @ti.func
     def _probe_task(self, i, j, r_ij, r, acc: ti.template()):
+        """The nearest distance, and the sums of fit_residual's weighted fit, weights w_j =
+        W(r_ij, h) (the kernel's, not V_j W: the fit is of the sampled field)."""
         S = self.solver
-        vol = self._volume(j)
-        w = vol * wendland_c2(r, S.h)
+        t = fit_terms(-r_ij * (1.0 / S.h))  # at (r_j - r_i) / h
+        wt = wendland_c2(r, S.h) * t
         acc.r_min = ti.min(acc.r_min, r)
-        acc.w += w
-        acc.wp += w * self._pressure(j)
-        acc.centroid -= w * r_ij  # sum V_j W_ij (r_j - r_i)
-        acc.div -= vol * kernel_gradient_factor(r, S.h) * r * r  # div r = -sum V_j r_ij . grad_i W_ij
+        acc.normal += wt.outer_product(t)
+        acc.rhs += wt * (self._pressure(j) - acc.p_i)
 
     @ti.kernel
     def _measure(self, out: ti.types.ndarray(ndim=2)):
-        """Each particle's row of `out`: nearest, p_avg, p, div_r, offset (written to the host's
-        array directly: one kernel to compile, no fields to copy out)."""
+        """Each particle's row of `out`: nearest, p_fit, p (written to the host's array directly:
+        one kernel to compile, no fields to copy out)."""
         S = self.solver
         P = S.particles
         for i in range(S.n):
             own = self._pressure(i)
-            acc = self.ProbeAcc(r_min=1e30, w=0.0, wp=0.0, div=0.0, centroid=ti.Vector.zero(float, 2))
+            acc = self.ProbeAcc(r_min=1e30, p_i=own, normal=ti.Matrix.zero(float, FIT_TERMS, FIT_TERMS),
+                                rhs=ti.Vector.zero(float, FIT_TERMS))
             if P.kind[i] == FLUID:
                 S.pairs.for_each_neighbour(i, self._probe_task, acc)
-            offset = 1e30
-            if acc.w > 0.0:
-                offset = acc.centroid.norm() / acc.w
             out[i, 0] = acc.r_min
-            out[i, 1] = shepard_average(acc.wp, acc.w, own)
+            out[i, 1] = own - fit_residual(acc.normal, acc.rhs)
             out[i, 2] = own
-            out[i, 3] = acc.div
-            out[i, 4] = offset
 
     def measure(self):
-        """{nearest, p_avg, p, div_r, offset}: numpy f64 arrays in the solver's current order
-        (offset: distance from the particle to the kernel-weighted centroid of its neighbours)."""
+        """{nearest, p_fit, p}: numpy f64 arrays in the solver's current order (p_fit: the value
+        at r_i of the quadratic fit to the neighbours' p, i left out; p there for walls)."""
         out = np.empty((self.solver.n, len(PROBE_FIGURES)), self.solver.particles.host_float)
         self._measure(out)
         return {k: out[:, c].astype(np.float64) for c, k in enumerate(PROBE_FIGURES)}
 
 
-def is_interior(div_r, offset, dp):
-    """Interior (away from the free surface): position divergence >= INTERIOR_DIVERGENCE, or the
-    neighbours all round (their centroid within CENTRED dp), which keeps a particle alone in a
-    hole inside the fluid interior (its divergence drops to about 1.3) while a free-surface
-    particle, whose neighbours lie on one side, is out."""
-    return (div_r >= INTERIOR_DIVERGENCE) | (offset < CENTRED * dp)
+def pressure_noise(p, p_fit, p_ref):
+    """RMS of p_i - p_fit_i over the particles given, over p_ref: 0 on any quadratic field,
+    whatever the neighbourhood (a free surface, a corner); O(h^3) times the third derivative on a
+    smooth one, O(h^4) times the fourth where the neighbourhood is symmetric."""
+    if len(p) == 0:
+        return 0.0
+    return math.sqrt(float(np.mean((np.asarray(p) - np.asarray(p_fit)) ** 2))) / p_ref
 
 
-def snapshot_figures(fields, fluid, dp, p_ref):
+def snapshot_figures(fields, fluid, dp, p_ref, position=None):
     """The columns of one snapshot but time, step, the energy and contact_gap, from the probe's
-    arrays; `fluid` selects the fluid particles."""
+    arrays; `fluid` selects the fluid particles; `position` (all particles, walls too) gives the
+    void figure (voids.void_fraction; NaN without it)."""
     near = fields["nearest"][fluid] / dp
     p = fields["p"][fluid]
-    interior = is_interior(fields["div_r"][fluid], fields["offset"][fluid], dp)
     n = max(int(np.sum(fluid)), 1)
-    noise = math.sqrt(float(np.mean((p - fields["p_avg"][fluid]) ** 2))) if p.size else 0.0
     return {
         "min_neighbour_distance": float(np.min(near)) if near.size else math.nan,
         "clumped_fraction": float(np.sum(near < CLUMP_DISTANCE)) / n,
-        "void_fraction": float(np.sum(interior & (near > VOID_DISTANCE))) / max(int(np.sum(interior)), 1),
-        "pressure_noise": noise / p_ref,
+        "void_fraction": voids.void_fraction(position, fluid, dp) if position is not None else math.nan,
+        "pressure_noise": pressure_noise(p, fields["p_fit"][fluid], p_ref),
         "tension_fraction": float(np.sum(p < 0.0)) / n,
         "min_pressure": float(np.min(p)) / p_ref if p.size else math.nan,
     }
@@ -222,8 +255,8 @@ def contact_gap(position, first_body, dp, support, end_band=2.0):
 
 
 class RunDiagnostics:
-    """Diagnostics of one run: record() at each snapshot rewrites out_dir/diagnostics.csv;
-    summary(status) gives the summary.json block. `contact` is None or a callable
+    """Diagnostics of one run: record() at each snapshot appends its row to out_dir/diagnostics.csv
+    (started afresh when the run starts: a run's cost stays linear in its snapshots); summary(status) gives the summary.json block. `contact` is None or a callable
     (data) -> contact_gap for scenes with a contact plane; `dissipation` the rate [W per unit
     depth] at which a steady scene's physics dissipates (and its forcing supplies) energy."""
 
@@ -236,12 +269,14 @@ class RunDiagnostics:
         self.dissipation = dissipation
         self.rows = []
         self.e0 = None
+        if os.path.exists(self.path):  # an earlier run's file (simulation.py clears the folder first anyway)
+            os.remove(self.path)
 
     def record(self, data, time, step):
         fields = self.probe.measure()
         fluid = data["kind"] == FLUID
         cfg = self.solver.cfg
-        row = snapshot_figures(fields, fluid, cfg.dp, self.p_ref)
+        row = snapshot_figures(fields, fluid, cfg.dp, self.p_ref, data["position"])
         e = energy(data["velocity"][fluid], data["density"][fluid], cfg.mass, cfg.rho0, cfg.c0)
         if self.e0 is None:
             self.e0 = e
@@ -252,7 +287,7 @@ class RunDiagnostics:
             row["energy_balance_residual"] = (e - self.e0) / (self.dissipation * time)
         row["time"], row["step"] = float(time), int(step)
         self.rows.append(row)
-        io.write_csv(self.path, list(COLUMNS), [[r[c] for r in self.rows] for c in COLUMNS])
+        io.append_csv(self.path, list(COLUMNS), [[row[c]] for c in COLUMNS])
         return row
 
     def summary(self, status):

@@ -1,11 +1,13 @@
-"""Stability diagnostics on hand-made particle sets: coincident particles, a lattice, a void,
-a known energy, a tension count, the contact gap of two blocks, and the verdict."""
+"""Stability diagnostics on hand-made particle sets: coincident particles, a lattice, smooth and
+noisy pressure fields, holes, a known energy, a tension count, the contact gap of two blocks, the
+verdict, and diagnostics.csv appended row by row; one demo run for its contact-plane holes."""
 import math
 
 import numpy as np
 import pytest
 
 from taichi_sph import diagnostics as D
+from taichi_sph import voids as V
 from taichi_sph.config import SolverConfig
 from taichi_sph.particles import FLUID
 
@@ -30,7 +32,8 @@ def probe(x, v=None, rho=None):
     solver._start_stage(0.0, True)  # bin and list as a step does, moving nothing (no rates: no NaN)
     fields = D.NeighbourhoodProbe(solver).measure()
     kind = solver.particles.kind.to_numpy()
-    return D.snapshot_figures(fields, kind == FLUID, DP, P_REF), fields, solver
+    position = solver.particles.x.to_numpy()
+    return D.snapshot_figures(fields, kind == FLUID, DP, P_REF, position), fields, solver
 
 
 def test_lattice_has_no_clumps_voids_or_noise():
@@ -41,28 +44,71 @@ def test_lattice_has_no_clumps_voids_or_noise():
     assert fig["pressure_noise"] < 1e-12
     assert fig["tension_fraction"] == 0
     assert fig["min_pressure"] == pytest.approx(C0 ** 2 / P_REF, rel=1e-12)
-    # div r = 2 in the bulk (1.998 on this lattice), 1.18 on an edge row, 1.63 on the next one:
-    # the interior test leaves out the outer rows only
-    div, x = fields["div_r"], solver.particles.x.to_numpy()
-    depth = np.min(np.minimum(np.round(x / DP - 0.5), 19 - np.round(x / DP - 0.5)), axis=1)
-    assert np.max(np.abs(div[depth >= 3] - 2.0)) < 0.005
-    interior = D.is_interior(div, fields["offset"], DP)
-    assert not np.any(interior[depth == 0]) and np.all(interior[depth >= 2])
-    assert np.sum(interior) == 18 * 18 - 4  # the next row in, but for the four corners' diagonal
 
 
-def test_linear_pressure_has_no_noise_but_a_jump_has():
+def pressure_probe(x, p):
+    """probe() of the set with the density whose EOS pressure is p [Pa]."""
+    return probe(x, rho=RHO0 + np.asarray(p) / C0 ** 2)
+
+
+def test_noise_is_zero_on_linear_and_quadratic_fields_surfaces_included():
+    """A 20 x 20 block, free surface all round (corners too): p rising by 0.71 p_ref across it
+    (linear), by 0.95 p_ref (quadratic, p_ref (x/L)^2 with L the block's width, 20 dp), and the
+    saddle 0.5 p_ref (x y)/L^2. The fit is exact on all three but for its ridge: < 1e-5 where the
+    Shepard average read 0.0067 (linear) and 0.011 (quadratic) for the surface's bias."""
     x = lattice()
-    rho = RHO0 + 0.01 * (x[:, 0] / DP)  # p linear in x: the Shepard average of the symmetric bulk is exact
-    fig, fields, solver = probe(x, rho=rho)
+    L = 20 * DP
+    for p in (0.5 * P_REF * (x[:, 0] + 0.5 * x[:, 1]) / L, P_REF * (x[:, 0] / L) ** 2,
+              0.5 * P_REF * x[:, 0] * x[:, 1] / L ** 2):
+        fig, fields, _ = pressure_probe(x, p)
+        assert fig["pressure_noise"] < 1e-5
+        assert np.max(np.abs(fields["p"] - fields["p_fit"])) < 1e-4 * P_REF
+
+
+def test_noise_across_a_front():
+    """p = p_ref (1 + tanh((x - x_c)/w))/2 across the block, w = 3 dp (1.5 h: the impact's front
+    at dp 0.02 is about as wide): 0.0013 RMS, under 0.0042 at every particle (the Shepard average
+    read 0.013, the 3 x 3 linear fit 0.014). A front of 2 dp reads 0.0042: under 0.005 still."""
+    x = lattice()
+    for w, rms, peak in ((3.0, 0.0014, 0.0042), (2.0, 0.0045, 0.014)):
+        fig, fields, _ = pressure_probe(x, 0.5 * P_REF * (1.0 + np.tanh((x[:, 0] - 10 * DP) / (w * DP))))
+        assert fig["pressure_noise"] < min(rms, 0.005)
+        assert np.max(np.abs(fields["p"] - fields["p_fit"])) < peak * P_REF
+
+
+def test_noise_of_a_checkerboard_by_hand():
+    """p = eps (-1)^(i+j) on the lattice. In the bulk the fit is even (no gradient, no xy term)
+    and c_xx = c_yy = c: the weighted least squares of p_j - p_i ~ a + c |d_j|^2 over the
+    lattice's offsets within the support. Wendland weights (1 - q/2)^4 (2q + 1), q = r/h = r/(2 dp),
+    by shell r^2/dp^2 (count, weight, parity of i + j): 1 (4, 0.6328125, odd), 2 (4, 0.4216056),
+    4 (4, 0.1875), 5 (8, 0.1223785, odd), 8 (4, 0.0281746), 9 (4, 0.015625, odd),
+    10 (8, 0.0080074), 13 (8, 0.0004355, odd); p_j - p_i = -2 eps s_i on the odd shells, 0 on the
+    even ones. Its 2 x 2 normal equations give p_i - (p_i + a) = 1.41007 eps s_i."""
+    shells = [(1, 4, 0.6328125, 1), (2, 4, 0.4216056, 0), (4, 4, 0.1875, 0), (5, 8, 0.1223785, 1),
+              (8, 4, 0.0281746, 0), (9, 4, 0.015625, 1), (10, 8, 0.0080074, 0), (13, 8, 0.0004355, 1)]
+    r2 = np.array([s[0] for s in shells]) / 4.0  # |d|^2 in h^2
+    nw = np.array([s[1] * s[2] for s in shells])
+    jump = np.array([-2.0 * s[3] for s in shells])  # (p_j - p_i)/(eps s_i)
+    a, c = np.linalg.solve([[nw.sum(), (nw * r2).sum()], [(nw * r2).sum(), (nw * r2 * r2).sum()]],
+                           [(nw * jump).sum(), (nw * r2 * jump).sum()])
+    assert -a == pytest.approx(1.41007, abs=1e-5)
+    x = lattice()
+    sign = (-1.0) ** (np.round(x[:, 0] / DP - 0.5) + np.round(x[:, 1] / DP - 0.5))
+    eps = 0.05 * C0 ** 2  # density +-0.05 kg/m^3
+    fig, fields, solver = pressure_probe(x, eps * sign)
     xs = solver.particles.x.to_numpy()
     bulk = np.all((xs > 4.4 * DP) & (xs < 15.6 * DP), axis=1)  # a whole support inside
-    # exact but for V_j = m/rho_j varying by 1e-5 a dp: ~1e-4 Pa
-    assert np.max(np.abs(fields["p"][bulk] - fields["p_avg"][bulk])) < 1e-3
-    # checkerboard +-dp_rho: every particle differs from the mean of its neighbours
-    checker = RHO0 + 0.05 * (-1.0) ** (np.round(x[:, 0] / DP - 0.5) + np.round(x[:, 1] / DP - 0.5))
-    fig, fields, _ = probe(x, rho=checker)
-    assert fig["pressure_noise"] > 0.5 * 0.05 * C0 ** 2 / P_REF
+    s_bulk = np.sign(fields["p"][bulk])
+    np.testing.assert_allclose((fields["p"] - fields["p_fit"])[bulk], -a * eps * s_bulk, rtol=1e-5)
+    # over the whole block the surface rows, extrapolated to, read more: 1.599 eps RMS
+    assert fig["pressure_noise"] == pytest.approx(1.599 * eps / P_REF, rel=1e-3)
+
+
+def test_noise_of_a_filament_one_particle_thick_is_finite():
+    """A line of particles leaves the fit's y terms undetermined: the ridge fits along the line."""
+    x = np.column_stack([(np.arange(30) + 0.5) * DP, np.full(30, 0.1)])
+    fig, fields, _ = pressure_probe(x, 0.3 * P_REF * x[:, 0] / (30 * DP))
+    assert fig["pressure_noise"] < 1e-5 and np.all(np.isfinite(fields["p_fit"]))
 
 
 def test_two_coincident_particles():
@@ -72,16 +118,91 @@ def test_two_coincident_particles():
     assert fig["clumped_fraction"] == pytest.approx(2 / 401)
 
 
-def test_a_particle_alone_in_a_hole_is_a_void():
+def square_lattice(n, dp=DP, angle=0.0, shift=(0.0, 0.0)):
+    x = lattice(n, dp) + np.asarray(shift) * dp
+    c, s = math.cos(angle), math.sin(angle)
+    return x @ np.array([[c, s], [-s, c]])
+
+
+def test_a_lattice_has_no_voids_however_it_lies_on_the_raster():
+    fluid = np.ones(1600, dtype=bool)
+    for angle, shift in ((0.0, (0.0, 0.0)), (0.0, (0.13, 0.37)), (0.3, (0.0, 0.0)), (math.pi / 4, (0.21, 0.0))):
+        assert V.void_fraction(square_lattice(40, angle=angle, shift=shift), fluid, DP) == 0.0
+    # a hexagonal lattice, rows dp apart, dp along them
+    hexa = lattice(40) + np.column_stack([0.5 * DP * (np.round(lattice(40)[:, 1] / DP - 0.5) % 2), np.zeros(1600)])
+    assert V.void_fraction(hexa, fluid, DP) == 0.0
+
+
+def test_a_cut_out_circular_hole_reads_its_area():
+    """Particles within R of a point off the lattice removed from a 60 x 60 block: the enclosed
+    area against the removed particles' own, n_removed dp^2. The discs reach past the rim:
+    0.886 of it at R = 5 dp, 0.927 at 8, 0.942 at 10 (an equivalent radius 0.3 dp short)."""
+    x = lattice(60)
+    centre = np.array([30.3, 30.1]) * DP
+    for radius, low in ((8, 0.92), (10, 0.94)):
+        keep = np.linalg.norm(x - centre, axis=1) >= radius * DP
+        removed = np.count_nonzero(~keep)
+        assert removed == pytest.approx(math.pi * radius ** 2, rel=0.02)
+        area = V.enclosed_area(x[keep], DP)
+        assert low * removed * DP ** 2 < area < removed * DP ** 2
+        assert abs(area / (removed * DP ** 2) - 1.0) < 0.10
+        f = V.void_fraction(x[keep], np.ones(np.count_nonzero(keep), dtype=bool), DP)
+        assert f == pytest.approx(area / (np.count_nonzero(keep) * DP ** 2), rel=1e-12)
+    # a hole open to the outside (a notch cut from the block's edge) is no void
+    notch = np.linalg.norm(x - np.array([0.0, 30.0]) * DP, axis=1) >= 10 * DP
+    assert V.enclosed_area(x[notch], DP) == 0.0
+
+
+def test_a_particle_alone_in_a_hole_is_a_void_and_walls_close_a_cavity():
     x = lattice()
     ij = np.round(x / DP - 0.5).astype(int)
     hole = (np.abs(ij[:, 0] - 10) <= 1) & (np.abs(ij[:, 1] - 10) <= 1) & ~((ij[:, 0] == 10) & (ij[:, 1] == 10))
-    x = x[~hole]  # the 8 particles around (10, 10) removed: it is 2 dp from its nearest neighbours
-    fig, fields, _ = probe(x)
-    interior = D.is_interior(fields["div_r"], fields["offset"], DP)
-    assert fig["void_fraction"] == pytest.approx(1 / np.sum(interior))
-    assert np.sum(interior) == 18 * 18 - 4 - 8  # as on the full lattice, less the 8 removed
+    fig, _, _ = probe(x[~hole])  # the 8 particles around (10, 10) removed: it is 2 dp from its nearest
+    # the ring between its disc and its neighbours': 4 corner lenses and 4 side ones, under the 8 dp^2 removed
+    assert 0.5 * DP ** 2 < fig["void_fraction"] * 392 * DP ** 2 < 8 * DP ** 2
     assert fig["clumped_fraction"] == 0
+    # a cavity against the block's edge is open; a wall along that edge closes it
+    x = lattice(40)
+    cut = np.linalg.norm(x - np.array([20.0, 0.0]) * DP, axis=1) >= 8 * DP
+    wall = np.column_stack([(np.arange(40) + 0.5) * DP, np.full(40, -0.5 * DP)])
+    assert V.void_fraction(x[cut], np.ones(np.count_nonzero(cut), dtype=bool), DP) == 0.0
+    both = np.vstack([x[cut], wall])
+    fluid = np.arange(len(both)) < np.count_nonzero(cut)
+    assert V.void_fraction(both, fluid, DP) > 0.4 * math.pi * 64 / 2 / np.count_nonzero(cut)
+
+
+def test_the_demo_opens_holes_along_its_contact_plane(tmp_path):
+    """The demo (new, MUSCL, dp 0.01) to t = 0.03, its first and last snapshots: a lattice at t = 0,
+    a line of holes along the contact plane at the end (contact_gap 1.49 dp: the pictures show
+    them, in the same discs of 0.75 dp)."""
+    from conftest import run_script
+    out = tmp_path / "demo"
+    proc = run_script("scenes/jet_impact.py", "--dp", "0.01", "--t-end", "0.03", "--beta", "new", "--muscl",
+                      "--snapshot-every", "0.03", "--no-pictures", "--quiet", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    rows = np.genfromtxt(out / "diagnostics.csv", delimiter=",", names=True)
+    assert len(rows) == 2
+    assert rows["void_fraction"][0] == 0.0 and rows["contact_gap"][-1] > 1.3
+    # 8.5 dp^2 of holes of 13400 particles when measured: at least 3 dp^2
+    assert 3.0 / 13400 < rows["void_fraction"][-1] < 0.01
+
+
+def test_diagnostics_csv_is_appended_a_row_a_snapshot_and_started_afresh(tmp_path):
+    """record() appends its row (the rows before it are not written again) and a new run's
+    RunDiagnostics starts the file afresh."""
+    (tmp_path / "diagnostics.csv").write_text("an earlier run's\n")
+    _, _, solver = probe(lattice())
+    diag = D.RunDiagnostics(solver, str(tmp_path), P_REF)
+    assert not (tmp_path / "diagnostics.csv").exists()
+    data = solver.particles.to_numpy()
+    diag.record(data, 0.0, 0)
+    path = tmp_path / "diagnostics.csv"
+    lines = path.read_text().splitlines()
+    assert lines[0] == ",".join(D.COLUMNS) and len(lines) == 2
+    path.write_text(lines[0] + "\nkept as written\n")  # a rewrite of the whole file would drop this line
+    diag.record(data, 0.5, 10)
+    lines = path.read_text().splitlines()
+    assert lines[1] == "kept as written" and len(lines) == 3 and lines[2].startswith("0.5,10,")
 
 
 def test_known_energy():

@@ -112,10 +112,10 @@ def _poiseuille_row(root, dp, beta, muscl, l2, eta=3.0, groups="convergence cost
          "particle_steps_per_second": 2500.0, "arch": "cpu", "precision": "f64"}
     if status == "completed" and "profiles" in groups:
         ys = (np.arange(5) + 0.5) * 0.2
-        _write_csv(os.path.join(root, rid, "error_profile.csv"), ["y", "u", "u_exact", "u_error_over_umax"],
+        _write_csv(os.path.join(root, rid, "error_profile.csv"), ["y_m", "u_m_per_s", "u_exact_m_per_s", "u_error_over_umax"],
                    [(y, 1 - y, 1 - y + l2, l2 * (1 + y)) for y in ys for _ in range(2)])
         if beta != "c0":
-            _write_csv(os.path.join(root, rid, "beta_profile.csv"), ["y", "beta_min", "beta_max", "beta_mean", "pairs"],
+            _write_csv(os.path.join(root, rid, "beta_profile.csv"), ["y_m", "beta_min_m_per_s", "beta_max_m_per_s", "beta_mean_m_per_s", "pairs"],
                        [(y, 0.0, 0.5 * y if beta == "zhang" else 0.05, 0.1 * y, 20) for y in ys for _ in range(2)])
     return r
 
@@ -136,7 +136,7 @@ def _jet_row(root, beta, muscl, groups="jets cost", eta=3.0, status="completed",
     if status != "failed" and "jets" in groups:
         d = os.path.join(root, rid)
         x = np.linspace(-1, 1, 9)
-        _write_csv(os.path.join(d, "axis_pressure.csv"), ["time", "x", "p_nondim"],
+        _write_csv(os.path.join(d, "axis_pressure.csv"), ["time_s", "x_m", "p_over_rho0_c0_U"],
                    [(0.0, xx, 0.0) for xx in x] + [(t, xx, 0.5 * (1 - xx * xx)) for xx in x])
         import matplotlib.image as mpimg
         mpimg.imsave(os.path.join(d, "pressure_0000.png"), np.zeros((10, 20)))

@@ -5,6 +5,8 @@ with a diverging map centred on 0, fitted to the error; `make clean` keeps the r
 import json
 import os
 import re
+import subprocess
+import sys
 import types
 
 import numpy as np
@@ -92,7 +94,7 @@ def test_poiseuille_error_is_named_and_pictured_for_what_it_is(tmp_path):
     assert proc.returncode == 0, proc.stderr
     s = json.loads((out / "summary.json").read_text())
     with open(out / "error_profile.csv") as f:
-        assert f.readline().strip() == "y,u,u_exact,u_error_over_umax"
+        assert f.readline().strip() == "y_m,u_m_per_s,u_exact_m_per_s,u_error_over_umax"
     err = np.loadtxt(out / "error_profile.csv", delimiter=",", skiprows=1)[:, 3]
     lo, hi = s["picture_range"]
     # centred on 0 and fitted: the largest error of the last frame within a factor 2.5 of the range
@@ -109,3 +111,25 @@ def test_make_clean_keeps_the_results_and_make_test_shows_skip_reasons():
     assert "rm -rf" in recipes["clean"] and "runs" not in recipes["clean"]
     assert "runs" in recipes["clean-runs"]
     assert "-rs" in recipes["test"].split()
+
+
+UNITS = ("_s", "_m", "_m_per_s", "_over_umax", "_over_rho0_c0_U")  # a header names its unit, or is a count or a ratio
+COUNTS = ("step", "pairs")
+
+
+def test_every_scene_csv_header_names_its_unit(tmp_path):
+    """The CSVs a scene run writes (not diagnostics.csv: its columns are ratios, docs/stability.md)."""
+    import csv
+    out = tmp_path / "p"
+    r = subprocess.run([sys.executable, "scenes/poiseuille.py", "--dp", "0.04", "--t-end", "0.01", "--beta-stats",
+                        "--no-pictures", "--quiet", "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    j = tmp_path / "j"
+    r = subprocess.run([sys.executable, "scenes/jet_impact.py", "--dp", "0.04", "--t-end", "0.002", "--no-pictures",
+                        "--quiet", "--out", str(j)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for path in (out / "error_profile.csv", out / "beta_profile.csv", j / "axis_pressure.csv"):
+        with open(path) as f:
+            header = next(csv.reader(f))
+        for name in header:
+            assert name in COUNTS or name.endswith(UNITS), (path.name, name)

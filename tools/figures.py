@@ -11,7 +11,8 @@ The code lives in one module per concept, re-exported here:
     figures_common      style, row helpers, CSV reader / writer, save_figure
     figures_poiseuille  error profiles, β statistics, convergence and orders, speed vs error
     figures_jets        jet montage, axis pressure
-    figures_stability   stability maps, energy / disorder time series, dissipation-disorder plot
+    figures_stability   stability maps, energy / disorder time series, dissipation-disorder plot,
+                        the disorder figures' distributions
     figures_cost        cost of every configuration, MUSCL / first-order cost ratios
 
 ``F.DPI = 40`` sets the resolution every figure is saved at (it is figures_common.DPI).
@@ -28,7 +29,7 @@ from figures_cost import cost, cost_per_particle_step, muscl_cost_ratios
 from figures_jets import (case_of, final_axis_profile, jet_axis_pressure, jet_montage, jet_pressure,
                           last_picture)
 from figures_stability import (VERDICT_COLORS, case_title, cell_text, configuration, configuration_label,
-                               dissipation_disorder, dissipation_disorder_points, hard_case_of, integrator_of, map_cells,
+                               disorder_distributions, dissipation_disorder, dissipation_disorder_points, hard_case_of, integrator_of, map_cells,
                                paper_scheme_runs, shifting_of, stability_map, stability_runs, stability_series,
                                telling_runs, verdict_of)
 from figures_poiseuille import (beta_statistics, bin_beta_profile, convergence, convergence_order,
@@ -48,7 +49,7 @@ __all__ = ["DPI",  # a property of the module, see _Figures
            # stability
            "VERDICT_COLORS", "case_title", "hard_case_of", "integrator_of", "stability_runs", "paper_scheme_runs", "shifting_of", "configuration", "configuration_label", "verdict_of",
            "map_cells", "cell_text", "stability_map", "telling_runs", "stability_series",
-           "dissipation_disorder_points", "dissipation_disorder",
+           "dissipation_disorder_points", "dissipation_disorder", "disorder_distributions",
            # cost
            "cost_per_particle_step", "muscl_cost_ratios", "cost"]
 

@@ -24,14 +24,14 @@ def last_picture(folder):
 
 
 def final_axis_profile(folder):
-    """(time, x, p_nondim) of the last snapshot in axis_pressure.csv, or None."""
+    """(time [s], x [m], p/(rho0 c0 U)) of the last snapshot in axis_pressure.csv, or None."""
     prof = read_csv(os.path.join(folder, "axis_pressure.csv"))
-    if not prof or "time" not in prof:
+    if not prof or "time_s" not in prof:
         return None
-    t = prof["time"].max()
-    m = np.isclose(prof["time"], t, rtol=0, atol=1e-12)
-    order = np.argsort(prof["x"][m], kind="stable")
-    return float(t), prof["x"][m][order], prof["p_nondim"][m][order]
+    t = prof["time_s"].max()
+    m = np.isclose(prof["time_s"], t, rtol=0, atol=1e-12)
+    order = np.argsort(prof["x_m"][m], kind="stable")
+    return float(t), prof["x_m"][m][order], prof["p_over_rho0_c0_U"][m][order]
 
 
 def _jet_runs(rows):

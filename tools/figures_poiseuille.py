@@ -39,7 +39,7 @@ def error_profiles(rows, root, out_dir, log=True):
             if r.get("status") not in FINISHED or column is None:
                 handles.append(missing_handle(f"{label}: {status_text(r)}, no profile"))
                 continue
-            y, e = prof["y"], prof[column]
+            y, e = prof["y_m"], prof[column]
             shown = np.abs(e) if log else e
             h = ax.scatter(y, shown, s=6, alpha=0.6, color=color_of(r["beta"], eta_of(r)),
                            label=f"{label} (L2={num(r.get('l2_error')) or float('nan'):.2e})"
@@ -72,15 +72,15 @@ def error_profiles(rows, root, out_dir, log=True):
 def bin_beta_profile(prof, dp):
     """Per particle row (y binned by dp): y centre, min of beta_min, max of beta_max, and the mean
     of beta_mean weighted by each particle's pair count (the mean over all interactions)."""
-    y = prof["y"]
+    y = prof["y_m"]
     idx = np.floor(y / dp).astype(int)
     out = []
     pairs = prof.get("pairs")
     for k in np.unique(idx):
         m = idx == k
         w = pairs[m] if pairs is not None and pairs[m].sum() > 0 else np.ones(m.sum())
-        out.append(((k + 0.5) * dp, float(prof["beta_min"][m].min()), float(prof["beta_max"][m].max()),
-                    float(np.average(prof["beta_mean"][m], weights=w)), int(m.sum())))
+        out.append(((k + 0.5) * dp, float(prof["beta_min_m_per_s"][m].min()), float(prof["beta_max_m_per_s"][m].max()),
+                    float(np.average(prof["beta_mean_m_per_s"][m], weights=w)), int(m.sum())))
     return out
 
 
@@ -100,7 +100,7 @@ def beta_statistics(rows, root, out_dir):
             handles = []
             for r in sel:
                 prof = read_csv(os.path.join(run_dir(root, r), "beta_profile.csv"))
-                if r.get("status") not in FINISHED or not prof or "beta_min" not in prof:
+                if r.get("status") not in FINISHED or not prof or "beta_min_m_per_s" not in prof:
                     handles.append(missing_handle(f"{config_label(r)}: {status_text(r)}, no β data"))
                     continue
                 b = bin_beta_profile(prof, num(r["dp"]))

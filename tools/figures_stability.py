@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Figures of the stability study (tools/figures.py): the stability maps (configuration x hard
-case, each cell the verdict, the clumped fraction and E/E0 at the end), the time series of E/E0
-and of the clumped fraction for a few telling runs, and the dissipation-disorder plot (energy
-lost against clumped fraction, one point a configuration, its Pareto front marked).
+case, each cell the verdict, the clumped fraction and E/E0 at the end, the worst pressure noise
+and void fraction over the run), the time series of E/E0 and of the clumped fraction for a few
+telling runs, the dissipation-disorder plot (energy lost against each disorder figure, one point
+a configuration, its Pareto front marked) and the distributions of the disorder figures over the
+clean and the hard runs, against the thresholds of the verdict (docs/stability.md).
 
 The runs are the jet runs of the groups stab_<case> (tools/study.py HARD_CASES); their figures
 come from the rows (summary.json's "diagnostics") and from each run's diagnostics.csv.
@@ -100,13 +102,17 @@ def map_cells(rows):
     return cells, cases, configs
 
 
-def cell_text(r):
-    """'12% · 0.81' (clumped fraction and E/E0 at the end), or the status."""
+def cell_text(r, sep=" · "):
+    """'12.0% · 0.810 · noise 0.021 · void 0.05%' (clumped fraction and E/E0 at the end, the
+    largest pressure noise and void fraction over the run), or the status."""
     v = verdict_of(r)
     if v == "failed":
         return "failed"
     cf, er = num(r.get("clumped_fraction")), num(r.get("energy_ratio"))
     text = f"{100 * cf:.1f}% · {er:.3f}" if cf is not None and er is not None else "—"
+    noise, void = num(r.get("pressure_noise_max")), num(r.get("void_fraction_max"))
+    if noise is not None and void is not None:
+        text += f"{sep}noise {noise:.3f} · void {100 * void:.2f}%"
     if v == "unstable":
         t = num(r.get("time_reached"))
         text = "unstable" + (f" t={t:.3g}" if t is not None else "")
@@ -119,7 +125,7 @@ def stability_map(rows, out_dir):
     cells, cases, configs = map_cells(rows)
     if not cases:
         return None
-    fig, ax = plt.subplots(figsize=(2.3 + 2.2 * len(cases), 0.9 + 0.3 * len(configs)))
+    fig, ax = plt.subplots(figsize=(2.3 + 2.4 * len(cases), 0.9 + 0.42 * len(configs)))
     data = []
     for j, case in enumerate(cases):
         for i, c in enumerate(configs):
@@ -130,7 +136,7 @@ def stability_map(rows, out_dir):
                 continue
             v = verdict_of(r)
             ax.add_patch(plt.Rectangle((j, y), 1, 1, color=VERDICT_COLORS.get(v, "0.75"), ec="white"))
-            ax.text(j + 0.5, y + 0.5, cell_text(r), ha="center", va="center", fontsize=7)
+            ax.text(j + 0.5, y + 0.5, cell_text(r, "\n"), ha="center", va="center", fontsize=6.5)
             data.append((case, configuration_label(c), c[0], c[1], c[2], c[3], c[4], r.get("dp"), r.get("speed"),
                          r.get("c0"), r.get("offset"), r.get("t_end"), r.get("status"), v, r.get("degraded_at"),
                          r.get("clumped_fraction"), r.get("clumped_fraction_max"), r.get("energy_ratio"),
@@ -147,7 +153,8 @@ def stability_map(rows, out_dir):
     ax.tick_params(length=0)
     handles = [plt.Rectangle((0, 0), 1, 1, color=col, label=v) for v, col in VERDICT_COLORS.items()]
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.set_title("Stability maps: verdict; clumped fraction · E/E0 at t_end", fontsize=9, pad=42)
+    ax.set_title("Stability maps: verdict; clumped fraction · E/E0 at t_end; largest pressure noise · void "
+                 "fraction over the run", fontsize=9, pad=42)
     return save_figure(fig, out_dir, "stability_map",
                        ["case", "configuration", "beta", "eta", "muscl", "integrator", "shifting", "dp", "speed", "c0", "offset",
                         "t_end", "status", "verdict", "degraded_at", "clumped_fraction", "clumped_fraction_max",
@@ -212,66 +219,148 @@ def stability_series(rows, root, out_dir, thresholds=None):
                                                          "clumped_fraction"], data)
 
 
-def dissipation_disorder_points(rows, case):
-    """[(row, clumped fraction at t_end, 1 - E/E0 at t_end)] of the completed runs of a case."""
+# the disorder figures of the dissipation-disorder plot and of the distributions: (row key, axis
+# label, scale to the axis' unit); the verdict's thresholds are those of diagnostics.THRESHOLDS
+DISORDER_FIGURES = (("clumped_fraction", "clumped fraction at t_end [%]", 100.0),
+                    ("pressure_noise_max", "largest pressure noise over the run", 1.0),
+                    ("void_fraction_max", "largest void fraction over the run [%]", 100.0))
+
+
+def dissipation_disorder_points(rows, case, figure="clumped_fraction"):
+    """[(row, disorder figure, 1 - E/E0 at t_end)] of the completed runs of a case; the figure is
+    a key of DISORDER_FIGURES (default: the clumped fraction at t_end)."""
     cells, _, _ = map_cells(rows)
     pts = []
     for c, r in sorted(cells.get(case, {}).items(), key=lambda kv: configuration_key(kv[0])):
-        cf, er = num(r.get("clumped_fraction")), num(r.get("energy_ratio"))
-        if r.get("status") == "completed" and cf is not None and er is not None:
-            pts.append((r, cf, 1.0 - er))
+        x, er = num(r.get(figure)), num(r.get("energy_ratio"))
+        if r.get("status") == "completed" and x is not None and er is not None:
+            pts.append((r, x, 1.0 - er))
     return pts
 
 
-def dissipation_disorder(rows, out_dir):
-    """Energy lost (1 - E/E0) against the clumped fraction at t_end, one point a configuration,
-    one panel a hard case, the Pareto front (no configuration both less dissipative and less
-    disordered) joined by a line."""
+def _disorder_panel(ax, pts, scale, front):
+    """One panel's points: filled with shifting off (black edge with MUSCL), hollow with it on
+    (thick edge with MUSCL), faded when not midpoint, large and labelled on the Pareto front."""
+    for k, (r, x, lost) in enumerate(pts):
+        c = configuration(r)
+        alpha = 1.0 if c[3] == "midpoint" else 0.55
+        if c[4] == "none":
+            ax.scatter([scale * x], [lost], color=color_of(c[0], c[1]), marker=marker_of(c[0], c[1]),
+                       s=60 if k in front else 25, edgecolors="black" if c[2] else "none", alpha=alpha)
+        else:
+            ax.scatter([scale * x], [lost], facecolors="none", edgecolors=color_of(c[0], c[1]),
+                       marker=marker_of(c[0], c[1]), s=60 if k in front else 30, linewidths=2.0 if c[2] else 1.0,
+                       alpha=alpha)
+        if k in front:
+            ax.annotate(configuration_label(c), (scale * x, lost), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    fr = sorted((pts[k][1], pts[k][2]) for k in front)
+    ax.plot([scale * a for a, _ in fr], [b for _, b in fr], "k-", lw=1, alpha=0.6)
+
+
+def dissipation_disorder(rows, out_dir, thresholds=None):
+    """Energy lost (1 - E/E0 at t_end) against each disorder figure (DISORDER_FIGURES: one row of
+    panels each), one column a hard case, one point a configuration, the Pareto front (no
+    configuration both less dissipative and less disordered) joined by a line; the verdict's
+    threshold of the figure (`thresholds`, diagnostics.THRESHOLDS) dotted."""
     _, cases, _ = map_cells(rows)
-    panels = [(c, dissipation_disorder_points(rows, c)) for c in cases]
-    panels = [(c, p) for c, p in panels if p]
-    if not panels:
+    cases = [c for c in cases if dissipation_disorder_points(rows, c)]
+    if not cases:
         return None
-    ncols = min(3, len(panels))
-    nrows = (len(panels) + ncols - 1) // ncols
-    fig, axes = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 4.6 * nrows), squeeze=False)
-    for ax in axes.flat[len(panels):]:
-        ax.axis("off")
-    data = []
-    for ax, (case, pts) in zip(axes.flat, panels):
-        front = set(pareto_front([(cf, lost) for _, cf, lost in pts]))
-        for k, (r, cf, lost) in enumerate(pts):
-            c = configuration(r)
-            if c[4] == "none":
-                ax.scatter([100 * cf], [lost], color=color_of(c[0], c[1]), marker=marker_of(c[0], c[1]),
-                           s=60 if k in front else 25, edgecolors="black" if c[2] else "none",
-                           alpha=1.0 if c[3] == "midpoint" else 0.55)
-            else:  # shifting on: hollow, the edge thick with MUSCL
-                ax.scatter([100 * cf], [lost], facecolors="none", edgecolors=color_of(c[0], c[1]),
-                           marker=marker_of(c[0], c[1]), s=60 if k in front else 30, linewidths=2.0 if c[2] else 1.0,
-                           alpha=1.0 if c[3] == "midpoint" else 0.55)
-            if k in front:
-                ax.annotate(configuration_label(c), (100 * cf, lost), fontsize=6, xytext=(3, 3),
-                            textcoords="offset points")
-            data.append((case, configuration_label(c), c[0], c[1], c[2], c[3], c[4], cf, lost, k in front))
-        fr = sorted((pts[k][1], pts[k][2]) for k in front)
-        ax.plot([100 * a for a, _ in fr], [b for _, b in fr], "k-", lw=1, alpha=0.6)
-        ax.set_xlabel("clumped fraction at t_end [%]")
-        ax.set_ylabel("energy lost, 1 − E/E0 at t_end")
-        seen = {}
-        for r, _, _ in pts:
-            c = configuration(r)
-            seen.setdefault(beta_label(c[0], c[1]), (c[0], c[1]))
-        ax.legend(handles=[Line2D([], [], ls="none", marker=marker_of(b, e), color=color_of(b, e), label=lab)
-                           for lab, (b, e) in seen.items()], fontsize=6, loc="best")
-        ax.set_title(case_title(case, [p[0] for p in pts]), fontsize=8)
-        ax.grid(True, alpha=0.3)
+    fig, axes = plt.subplots(len(DISORDER_FIGURES), len(cases), figsize=(5.0 * len(cases), 4.0 * len(DISORDER_FIGURES)),
+                             squeeze=False)
+    by_run = {}
+    for row_axes, (key, label, scale) in zip(axes, DISORDER_FIGURES):
+        limit = (thresholds or {}).get(key.replace("_max", ""))
+        for ax, case in zip(row_axes, cases):
+            pts = dissipation_disorder_points(rows, case, key)
+            front = set(pareto_front([(x, lost) for _, x, lost in pts]))
+            _disorder_panel(ax, pts, scale, front)
+            for k, (r, x, lost) in enumerate(pts):
+                entry = by_run.setdefault((case, configuration(r)), {"energy_lost": lost})
+                entry[key], entry[f"pareto_{key}"] = x, k in front
+            if limit is not None:
+                ax.axvline(scale * limit, color="0.3", ls=":", lw=1)
+            ax.set_xlabel(label + (" (dotted: degraded above)" if limit is not None else ""), fontsize=8)
+            ax.set_ylabel("energy lost, 1 − E/E0 at t_end")
+            seen = {}
+            for r, _, _ in pts:
+                c = configuration(r)
+                seen.setdefault(beta_label(c[0], c[1]), (c[0], c[1]))
+            ax.legend(handles=[Line2D([], [], ls="none", marker=marker_of(b, e), color=color_of(b, e), label=lab)
+                               for lab, (b, e) in seen.items()], fontsize=6, loc="best")
+            ax.set_title(case_title(case, [p[0] for p in pts]), fontsize=8)
+            ax.grid(True, alpha=0.3)
     fig.suptitle("Dissipation against disorder (black edge: MUSCL; hollow: particle shifting on, thick edge with "
                  "MUSCL; faded: not midpoint; large and labelled: Pareto front)", fontsize=9)
     fig.tight_layout()
+    data = []
+    for (case, c), e in sorted(by_run.items(), key=lambda kv: (cases.index(kv[0][0]), configuration_key(kv[0][1]))):
+        data.append((case, configuration_label(c), c[0], c[1], c[2], c[3], c[4], e.get("clumped_fraction"),
+                     e.get("pressure_noise_max"), e.get("void_fraction_max"), e["energy_lost"],
+                     e.get("pareto_clumped_fraction"), e.get("pareto_pressure_noise_max"),
+                     e.get("pareto_void_fraction_max")))
     return save_figure(fig, out_dir, "dissipation_disorder", ["case", "configuration", "beta", "eta", "muscl",
-                                                             "integrator", "shifting", "clumped_fraction", "energy_lost",
-                                                             "pareto"], data)
+                                                             "integrator", "shifting", "clumped_fraction",
+                                                             "pressure_noise_max", "void_fraction_max", "energy_lost",
+                                                             "pareto", "pareto_noise", "pareto_void"], data)
+
+
+def run_class(r):
+    """The class of a run in the distributions of the disorder figures: 'clean: paper jets' (the
+    jets of the paper's figures, group jets), 'clean: Poiseuille', '<case>' for the stability maps'
+    runs with shifting off, '<case> +<shifting>' with it on; None for the others."""
+    case = hard_case_of(r)
+    if case:
+        return case + ("" if shifting_of(r) == "none" else f" +{shifting_of(r)}")
+    if r.get("scene") == "poiseuille":
+        return "clean: Poiseuille"
+    if r.get("scene") == "jet_impact" and "jets" in groups(r):
+        return "clean: paper jets"
+    return None
+
+
+def disorder_distributions(rows, out_dir, thresholds=None):
+    """The largest pressure noise, void fraction and clumped fraction over each completed run,
+    one panel a figure, one line of points a class of runs (run_class), on a log axis (0 drawn
+    at its left edge), the verdict's threshold dotted: where the thresholds fall between the
+    clean runs and the disordered ones."""
+    runs = [(run_class(r), r) for r in rows if r.get("status") == "completed" and run_class(r)]
+    runs = [(k, r) for k, r in runs if num(r.get("pressure_noise_max")) is not None]
+    if not runs:
+        return None
+    classes = sorted({k for k, _ in runs}, key=lambda k: (not k.startswith("clean"), "+" in k, k))
+    figures = (("pressure_noise", "largest pressure noise over the run"),
+               ("void_fraction", "largest void fraction over the run"),
+               ("clumped_fraction", "largest clumped fraction over the run"))
+    fig, axes = plt.subplots(1, len(figures), figsize=(5.0 * len(figures), 0.9 + 0.45 * len(classes)), sharey=True)
+    data = []
+    for ax, (key, label) in zip(axes, figures):
+        vals = [num(r.get(f"{key}_max")) for _, r in runs]
+        positive = [v for v in vals if v]
+        floor = min(positive + [(thresholds or {}).get(key, 1.0)]) / 10 if positive else 1e-6
+        for (k, r), v in zip(runs, vals):
+            if v is None:
+                continue
+            y = len(classes) - 1 - classes.index(k)
+            c = configuration(r) if hard_case_of(r) else (r.get("beta"), eta_of(r), flag(r.get("muscl")), None, None)
+            ax.scatter([max(v, floor)], [y], color=color_of(c[0], c[1]), marker=marker_of(c[0], c[1]), s=28,
+                       edgecolors="black" if c[2] else "none", alpha=0.8)
+            if key == "pressure_noise":
+                data.append((k, r.get("id"), r.get("pressure_noise_max"), r.get("void_fraction_max"),
+                             r.get("clumped_fraction_max"), r.get("verdict")))
+        if thresholds and key in thresholds:
+            ax.axvline(thresholds[key], color="0.3", ls=":", lw=1.2)
+        ax.set_xscale("log")
+        ax.set_xlabel(label + " (0 at the left edge)", fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_yticks(range(len(classes)))
+    axes[0].set_yticklabels(classes[::-1], fontsize=7)
+    fig.suptitle("The disorder figures over clean and hard runs (dotted: the verdict's threshold; black edge: "
+                 "MUSCL)", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, out_dir, "disorder_distributions", ["class", "run", "pressure_noise_max",
+                                                               "void_fraction_max", "clumped_fraction_max",
+                                                               "verdict"], data)
 
 
 if __name__ == "__main__":

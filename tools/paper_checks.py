@@ -130,7 +130,7 @@ def beta_range_check(rows, root):
         if r.get("scene") != "poiseuille" or r.get("beta") not in ("zhang", "new"):
             continue
         prof = F.read_csv(os.path.join(F.run_dir(root, r), "beta_profile.csv"))
-        if r.get("status") != "completed" or not prof or "beta_min" not in prof:
+        if r.get("status") != "completed" or not prof or "beta_min_m_per_s" not in prof:
             continue
         b = F.bin_beta_profile(prof, F.num(r["dp"]))
         spans[(F.flag(r.get("muscl")), r["beta"])] = (sum(t[2] - t[1] for t in b) / len(b), max(t[2] for t in b))

@@ -111,11 +111,15 @@ def stability_section(rows, figs, out_dir):
     counts = stability_counts(rows)
     L = ["## Stability of the jets", ""]
     L.append("Every run measures, at each snapshot, its energy E/E0 (kinetic plus elastic), the fraction of fluid "
-             "particles whose nearest neighbour is closer than 0.5 dp (clumped), the fraction of interior particles "
-             "with none within 1.5 dp (voids), the pressure noise and the tension (README, Diagnostics). A run is "
+             "particles whose nearest neighbour is closer than 0.5 dp (clumped), the area of the holes the particles "
+             "enclose over the fluid's area (void; each particle covering a disc of 0.75 dp), the pressure noise (RMS "
+             "of p minus a local quadratic least-squares fit of its neighbours' p, over the reference pressure: 0 on "
+             "any quadratic field, surfaces included) and the tension (docs/stability.md). A run is "
              "**unstable** when the guard stopped it, **degraded** from the first snapshot where "
              + ", ".join(f"{k} > {v:g}" for k, v in THRESHOLDS.items())
-             + ", else **clean**. Each cell: verdict, clumped fraction · E/E0 at t_end.")
+             + ", else **clean**; the thresholds lie between the clean runs and the disordered ones (the "
+             "distributions below). Each cell: verdict; clumped fraction · E/E0 at t_end; the largest pressure "
+             "noise · void fraction over the run.")
     L.append("")
     shifted = [r for r in runs if F.shifting_of(r) != "none"]
     if shifted:
@@ -137,10 +141,16 @@ def stability_section(rows, figs, out_dir):
     L.append("")
     L.append(image(figs.get("stability_series"), out_dir, "stability time series"))
     L.append("")
-    L.append("Dissipation against disorder: the energy a configuration loses against the disorder it ends with; "
-             "the Pareto front joins the configurations no other beats on both.")
+    L.append("Dissipation against disorder: the energy a configuration loses against the disorder it ends with "
+             "(clumped fraction) or reaches (pressure noise, void fraction; dotted: the verdict's threshold); the "
+             "Pareto front joins the configurations no other beats on both.")
     L.append("")
     L.append(image(figs.get("dissipation_disorder"), out_dir, "dissipation-disorder"))
+    L.append("")
+    L.append("The disorder figures of every completed run, clean references (the paper's jets to 0.03 s, the "
+             "Poiseuille flow) above the hard cases with shifting off and on, against the verdict's thresholds:")
+    L.append("")
+    L.append(image(figs.get("disorder_distributions"), out_dir, "disorder distributions"))
     L.append("")
     return L
 
@@ -162,7 +172,8 @@ def write_report(rows, root, out_dir, meta=None):
     figs["jet_axis_pressure"] = F.jet_axis_pressure(rows, root, out_dir)
     figs["stability_map"] = F.stability_map(rows, out_dir)
     figs["stability_series"] = F.stability_series(rows, root, out_dir, THRESHOLDS)
-    figs["dissipation_disorder"] = F.dissipation_disorder(rows, out_dir)
+    figs["dissipation_disorder"] = F.dissipation_disorder(rows, out_dir, THRESHOLDS)
+    figs["disorder_distributions"] = F.disorder_distributions(rows, out_dir, THRESHOLDS)
     figs["cost"] = F.cost(rows, out_dir)
     figs["speed_vs_error"] = F.speed_vs_error(rows, out_dir)
     checks = paper_checks(rows, root)
