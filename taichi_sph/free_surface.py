@@ -11,12 +11,28 @@ where the kernel is truncated and grad C points into the fluid), INTERIOR otherw
 neighbours like any other (a fluid particle at a wall has a full support); walls are never
 classified (INTERIOR).
 
-grad C is the concentration gradient of Lind et al.'s Fickian shifting (shifting.py), kept in
-two parts: the neighbours closer than CLOSE_PAIR dp (clumped partners; none on a lattice) and the
-rest, which holds the kernel's truncation at a surface (shifting.py corrects only that one). The
-bracket is their anti-clustering term, after Monaghan's tensile correction: it grows for a
-pair closer than dp, so that a clumped pair is pushed apart harder. It points towards more
-particles: into the fluid near the surface, -grad C/|grad C| is the outward normal.
+grad C is the concentration gradient of Lind et al.'s Fickian shifting (shifting.py); the bracket
+is their anti-clustering term, after Monaghan's tensile correction: it grows for a pair closer
+than dp, so that a clumped pair is pushed apart harder. It points towards more particles: into the
+fluid near the surface, where the kernel is truncated.
+
+The surface's normal and weight (the shift's one free-surface law, shifting.py), from the kernel
+average <grad C>_i = sum_j V_j W_ij grad C_j over the particle and its fluid neighbours:
+
+    n_i = -<grad C>_i / |<grad C>_i|,
+    lambda_i = clamp((h |<grad C>_i| - G_LO) / (G_HI - G_LO), 0, 1)       (surface_weight)
+
+The kernel's truncation makes <grad C> large and smooth at a surface, while the noise of a
+disordered bulk averages out in it. On a square lattice (h = 2 dp) h |<grad C>| is 0.338 on the
+surface row, 0.287 on the next, 0.131 on the third (the last with a truncated grad C: 0.72,
+0.28, 0.037), 0.031 on the fourth, 0.004 on the fifth; in a bulk disordered by +-0.1 dp its mean
+is 0.010 (max 0.028), by +-0.25 dp 0.025 (max 0.070) (tools/shifting_checks.py --parts surface).
+G_LO = 0.06, G_HI = 0.11: lambda = 1 on the three rows whose grad C the truncation sets (at
++-0.1 dp disorder too; at +-0.25 dp the third row's lowest is 0.077, lambda 0.34), 0 from the
+fourth row in (at +-0.25 dp at most 0.21), and 0 in a bulk disordered by 0.1 dp; the normal is defined (lambda > 0) only where the surface is. lambda and n depend
+continuously on the positions (every term carries W or grad W; n's direction is undefined only
+where lambda is 0). The classes SURFACE, NEAR and INTERIOR are written out (snapshots) and read by
+the diagnostics; the shift does not use them.
 
 FreeSurface gathers over the solver's neighbour list in the list's order: no atomics, bitwise
 repeatable. fields() runs the detection at snapshots, on lists made current at the current positions
@@ -35,7 +51,7 @@ SURFACE_DIVERGENCE = 1.5   # div r below this: on the free surface (2D)
 BULK_DIVERGENCE = 2.0      # div r with a full support (2D)
 TENSILE_R = 0.2            # anti-clustering term of grad C: R (W_ij / W(dp))^n
 TENSILE_N = 4
-CLOSE_PAIR = 0.75          # [dp] neighbours closer than this make grad C's close part (grad_c_close)
+G_LO, G_HI = 0.06, 0.11    # h |<grad C>| where the surface weight starts to rise, where it reaches 1
 
 
 @ti.func
@@ -64,17 +80,21 @@ def surface_class(div_r, surface_neighbours):
 
 
 @ti.func
-def outward_normal(smoothed_grad_c):
-    """n = -<grad C>/|<grad C>|, <grad C> = sum_j V_j W_ij grad C_j over the particle and its
-    neighbours, grad C without the close part (a clumped partner does not turn it): the
-    direction of the surface over a support. Zero where the sum vanishes (a lattice's bulk).
-    (The neighbours' kernel-weighted centroid was tried instead: its normal keeps more of the
-    far part's shift in the surface band, and the jets with MUSCL at U = 5 then went unstable
-    at t = 0.087 s, every beta, density 1.5 rho0 at the stagnation point.)"""
-    g2 = smoothed_grad_c.dot(smoothed_grad_c)
+def surface_weight(g_h):
+    """lambda = clamp((g_h - G_LO)/(G_HI - G_LO), 0, 1), g_h = h |<grad C>|: 0 in the bulk, 1 on
+    and within two rows of a free surface, linear between (continuous)."""
+    return ti.min(ti.max((g_h - G_LO) / (G_HI - G_LO), 0.0), 1.0)
+
+
+@ti.func
+def outward_normal(smoothed_grad_c, weight):
+    """n = -<grad C>/|<grad C>| where the surface weight is positive, else 0: no normal in the bulk,
+    where <grad C> is noise. (The neighbours' kernel-weighted centroid was tried instead: its normal
+    keeps more of the shift in the surface band, and the jets with MUSCL at U = 5 then went
+    unstable at t = 0.087 s, every beta, density 1.5 rho0 at the stagnation point.)"""
     n = ti.Vector.zero(float, 2)
-    if g2 > 0.0:
-        n = -smoothed_grad_c / ti.sqrt(g2)
+    if weight > 0.0:
+        n = -smoothed_grad_c / smoothed_grad_c.norm()
     return n
 
 
@@ -86,13 +106,14 @@ class FreeSurface:
         self.s = solver
         n = solver.n
         self.div_r = ti.field(float, n)
-        self.grad_c = ti.Vector.field(2, float, n)        # the neighbours at CLOSE_PAIR dp or more
-        self.grad_c_close = ti.Vector.field(2, float, n)  # those closer (clumped partners)
+        self.grad_c = ti.Vector.field(2, float, n)
         self.grad_rho = ti.Vector.field(2, float, n)      # sum_j V_j (rho_j - rho_i) grad_i W_ij
         self.surface = ti.field(ti.i32, n)
-        self.normal = ti.Vector.field(2, float, n)
+        self.normal = ti.Vector.field(2, float, n)        # outward unit normal where weight > 0, else 0
+        self.weight = ti.field(float, n)                  # the surface weight lambda in [0, 1]
+        self.gradient_h = ti.field(float, n)              # h |<grad C>|, what lambda is a ramp of
         vec = ti.types.vector(2, float)
-        self.Acc = ti.types.struct(div=float, grad=vec, grad_close=vec, grad_rho=vec)
+        self.Acc = ti.types.struct(div=float, grad=vec, grad_rho=vec)
         self.BandAcc = ti.types.struct(count=ti.i32, grad=vec)
 
     @ti.func
@@ -114,11 +135,7 @@ class FreeSurface:
         acc.grad_rho += (vol_j * (rho_j - S.particles.rho[i]) * f) * r_ij
         w = wendland_c2(r, S.h)
         acc.div += position_divergence_term(vol_j, f, r)
-        g = concentration_gradient_term(vol_j, w, wendland_c2(S.cfg.dp, S.h), f * r_ij)
-        if r < CLOSE_PAIR * S.cfg.dp:
-            acc.grad_close += g
-        else:
-            acc.grad += g
+        acc.grad += concentration_gradient_term(vol_j, w, wendland_c2(S.cfg.dp, S.h), f * r_ij)
 
     @ti.func
     def _band_task(self, i, j, r_ij, r, acc: ti.template()):
@@ -136,33 +153,37 @@ class FreeSurface:
         defaults of a full support for a wall)."""
         S = self.s
         zero = ti.Vector.zero(float, 2)
-        acc = self.Acc(div=BULK_DIVERGENCE, grad=zero, grad_close=zero, grad_rho=zero)
+        acc = self.Acc(div=BULK_DIVERGENCE, grad=zero, grad_rho=zero)
         if S.particles.kind[i] == FLUID:
             acc.div = 0.0
             S.pairs.for_each_listed(i, self._concentration_task, acc)  # every term carries W or grad W
         self.div_r[i] = acc.div
         self.grad_c[i] = acc.grad
-        self.grad_c_close[i] = acc.grad_close
         self.grad_rho[i] = acc.grad_rho
 
     @ti.func
     def band_loops(self):
         """The second gather (a top-level loop, once every particle has its div r and grad C):
-        each fluid particle's class from its neighbours' div r, and its outward normal from
-        their grad C."""
+        each fluid particle's class from its neighbours' div r, and its surface weight and outward
+        normal from their grad C."""
         S = self.s
         P = S.particles
         for i in range(S.n):
             c = INTERIOR
             n_i = ti.Vector.zero(float, 2)
+            lam, g_h = 0.0, 0.0
             if P.kind[i] == FLUID:
                 band = self.BandAcc(count=0, grad=(S.prm.mass[None] / P.rho[i] * wendland_c2(0.0, S.h))
                                     * self.grad_c[i])
                 S.pairs.for_each_listed(i, self._band_task, band)
                 c = surface_class(self.div_r[i], band.count)
-                n_i = outward_normal(band.grad)
+                g_h = S.h * band.grad.norm()
+                lam = surface_weight(g_h)
+                n_i = outward_normal(band.grad, lam)
             self.surface[i] = c
             self.normal[i] = n_i
+            self.weight[i] = lam
+            self.gradient_h[i] = g_h
 
     @ti.func
     def detect_loops(self):

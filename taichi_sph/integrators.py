@@ -40,7 +40,7 @@ term zero beyond the support, or (MUSCL) over those within the support, refreshe
 stage's positions (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions
 (particle_kernels.py) on the state it has just written. With shifting on, the same launch
 runs the shift's detection after its last pair loop and shifts each particle in its last
-update (shifting.py).
+update, by the step's own dt (a shift per unit time, shifting.py).
 """
 import taichi as ti
 
@@ -119,7 +119,7 @@ class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook,
                 P.v[i] += dt * P.acc[i]
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
-                s._shift_particle(i, speed2)
+                s._shift_particle(i, speed2, dt)
                 s._finish_particle(i)
         s._pack_reductions()
 
@@ -157,7 +157,7 @@ class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not
             if P.kind[i] == FLUID:
                 P.rho[i] += dt * P.drho[i]
                 P.x[i] = s._drifted(P.x[i], P.v[i], 0.5 * dt)
-                s._shift_particle(i, speed2)
+                s._shift_particle(i, speed2, dt)
                 s._finish_particle(i)
         s._pack_reductions()
 
@@ -219,7 +219,7 @@ class Symplectic(Integrator):  # data-oriented by inheritance: one attribute hoo
                 P.rho[i] = P.rho[i] * (2.0 - eps) / (2.0 + eps)
                 P.x[i] = s._drifted(P.x[i], v_new, 0.5 * dt)  # x^h + dt/2 v^{n+1}
                 P.v[i] = v_new
-                s._shift_particle(i, speed2)
+                s._shift_particle(i, speed2, dt)
                 s._finish_particle(i)
         s._pack_reductions()
 

@@ -246,10 +246,11 @@ class ParticleKernels(PairPhysics):
             self.free_surface.detect_loops()
 
     @ti.func
-    def _shift_particle(self, i, speed2):
-        """Fluid particle i shifted at the end of the step (speed2: max |v|^2 at its start)."""
+    def _shift_particle(self, i, speed2, dt):
+        """Fluid particle i shifted at the end of the step of length dt (speed2: max |v|^2 at its
+        start): a shift per unit time (shifting.py)."""
         if ti.static(self.shifting):
-            self.shifter.apply(i, self.shifter.mach(speed2))
+            self.shifter.apply(i, speed2, dt)
 
     # ------------------------------------------------------------ guard
     # The guard and the time step's reductions run inside the last loop of every step (and

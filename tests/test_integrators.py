@@ -1,4 +1,4 @@
-"""Observed temporal order of every integrator: self-convergence on the jets.
+"""Observed temporal order of every integrator, shifting off and on: self-convergence on the jets.
 
 Three runs of the impact (dp = 0.04, 850 particles, to t = 0.01 s) with fixed steps dt,
 dt/2, dt/4 (dt = t/16: acoustic CFL 0.16, 0.08, 0.04 on h/(c0 + U)); the field differences
@@ -6,6 +6,12 @@ between successive halvings, e1 = |f_dt - f_dt/2| and e2 = |f_dt/2 - f_dt/4| (RM
 particles), give the observed order log2(e1/e2) of positions, velocities and densities.
 Second order gives 2 (midpoint measured 1.99-2.02 on this case); a scheme with one
 first-order term gives about 1 (the former verlet: 1.02-1.08).
+
+With shifting on (a shift per unit time, taichi_sph/shifting.py) the runs are made twice: steps
+only landing on the end, and steps cut to land on every 0.0013 s, as a scene's snapshots cut them
+(the shortened step before each). A shift per step instead (the former law) does not converge
+with fixed steps (the shift a unit time doubles with each halving) and gave orders 0.48 / -0.69 /
+-0.37 with snapshots every 0.0013 s.
 """
 import math
 import types
@@ -18,24 +24,34 @@ from taichi_sph.config import INTEGRATORS
 T_END = 0.01
 STEPS = (16, 32, 64)
 FIELDS = ("position", "velocity", "density")
+MIN_ORDER_SHIFTING = 0.9
 
 
-def _jets(integrator, muscl=False):
+CUT_EVERY = 0.0013  # [s] the snapshot cadence of the issue's measure
+
+
+def _jets(integrator, muscl=False, shifting="none"):
     from jet_impact import JetImpact
     args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=T_END, c0=20.0, h_factor=2.0, beta="new",
-                                 eta=3.0, muscl=muscl, cfl=0.25, integrator=integrator)
+                                 eta=3.0, muscl=muscl, cfl=0.25, integrator=integrator, shifting=shifting)
     return JetImpact().build(args)
 
 
-def _fixed_step_run(solver, state, n_steps):
-    """From the initial state to T_END in n_steps equal steps; fields in particle-id order."""
+def _fixed_step_run(solver, state, n_steps, cut_every=None):
+    """From the initial state to T_END in n_steps equal steps, each shortened where it would pass a
+    multiple of cut_every (None: none), as a snapshot shortens a step; fields in particle-id order."""
     solver.particles.load(*state)
     solver.time, solver.steps = 0.0, 0
     code, msg = solver.initialize()
     assert code == 0, msg
-    dt = T_END / n_steps
-    for _ in range(n_steps):
-        solver.step(dt)
+    dt, t = T_END / n_steps, 0.0
+    cuts = [] if cut_every is None else [k * cut_every for k in range(1, int(T_END / cut_every) + 1)]
+    ends = sorted(set([round(t_k, 12) for t_k in cuts if t_k < T_END] + [T_END]))
+    for end in ends:
+        while t < end - 1e-12:
+            step = min(dt, end - t)
+            solver.step(step)
+            t = end if step < dt else t + step
     code, msg = solver.check()
     assert code == 0, msg
     d = solver.particles.to_numpy()
@@ -43,11 +59,7 @@ def _fixed_step_run(solver, state, n_steps):
     return {k: d[k][order] for k in FIELDS}
 
 
-def observed_orders(integrator, muscl=False):
-    from taichi_sph.solver import Solver
-    cfg, x, v, rho, kind = _jets(integrator, muscl)
-    solver = Solver(cfg, x, v, rho, kind)  # one compilation, three runs
-    runs = [_fixed_step_run(solver, (x, v, rho, kind), n) for n in STEPS]
+def _orders(runs):
     orders = {}
     for f in FIELDS:
         e1 = math.sqrt(np.mean((runs[0][f] - runs[1][f]) ** 2))
@@ -56,10 +68,27 @@ def observed_orders(integrator, muscl=False):
     return orders
 
 
+def observed_orders(integrator, muscl=False, shifting="none", cuts=(None,)):
+    """{cut_every: {field: order}}, one compilation for all the runs."""
+    from taichi_sph.solver import Solver
+    cfg, x, v, rho, kind = _jets(integrator, muscl, shifting)
+    solver = Solver(cfg, x, v, rho, kind)
+    return {c: _orders([_fixed_step_run(solver, (x, v, rho, kind), n, c) for n in STEPS]) for c in cuts}
+
+
 @pytest.mark.parametrize("integrator", INTEGRATORS)
 def test_observed_temporal_order_is_two(integrator):
-    orders = observed_orders(integrator)
+    orders = observed_orders(integrator)[None]
     assert all(1.8 <= q <= 2.3 for q in orders.values()), orders
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+def test_observed_temporal_order_with_shifting(integrator):
+    """Shifting on: the order with steps landing on the end only and with steps cut every 0.0013 s
+    (measured: MIN_ORDER_SHIFTING below the lowest of them)."""
+    for cut, orders in observed_orders(integrator, shifting="delta-plus", cuts=(None, CUT_EVERY)).items():
+        print(integrator, cut, orders)
+        assert all(q >= MIN_ORDER_SHIFTING for q in orders.values()), (cut, orders)
 
 
 def test_unknown_integrator_is_refused_in_one_line():

@@ -18,6 +18,7 @@ from taichi_sph.particles import FLUID
 from conftest import run_script
 
 DP, C0, RHO0 = 0.01, 20.0, 1000.0
+ANGULAR_BOUND = 0.0085  # |change of angular momentum| over 60 shifts of the rotating block: measured 0.803 %
 
 
 def block(nx, ny, dp=DP):
@@ -25,11 +26,16 @@ def block(nx, ny, dp=DP):
     return np.column_stack([gx.ravel(), gy.ravel()])
 
 
-def solver_over(x, v=None, shifting="delta-plus", rho=None):
+def solver_over(x, v=None, shifting="delta-plus", rho=None, period=None):
+    """A solver over fluid particles x (velocities v, default at rest); period: periodic in x over
+    [0, period] (a strip with no side edges)."""
     from taichi_sph.solver import Solver
     n = len(x)
     v = np.zeros((n, 2)) if v is None else np.broadcast_to(v, (n, 2)).copy()
-    cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.3, -0.3), domain_hi=(0.6, 0.6), shifting=shifting)
+    box = dict(domain_lo=(-0.3, -0.3), domain_hi=(0.6, 0.6))
+    if period is not None:
+        box = dict(domain_lo=(0.0, -0.3), domain_hi=(period, 0.6), periodic_x=True)
+    cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, shifting=shifting, **box)
     s = Solver(cfg, x, v, np.full(n, RHO0) if rho is None else rho, np.full(n, FLUID))
     s._start_stage(0.0, True)  # bin and list at the current positions, moving nothing
     return s
@@ -39,13 +45,14 @@ def by_id(s, field):
     return field.to_numpy()[np.argsort(s.particles.pid.to_numpy())]
 
 
-def shift_only(s, times=1):
+def shift_only(s, times=1, dt=None):
     """Shifts `times` times, re-binning before each (as a step would), without any dynamics;
-    the guard's pass gives the shift its Mach number."""
+    the guard's pass gives the shift its U (max |v|), dt the time each shift stands for (default:
+    the solver's step)."""
     for _ in range(times):
         s._start_stage(0.0, True)
         s.check()
-        s.shifter.shift()
+        s.shifter.shift(dt)
 
 
 # ------------------------------------------------------------ the pair terms, by hand
@@ -56,13 +63,20 @@ def _terms(vol: float, f: float, r: float, w: float, w_dp: float, g: ti.types.ve
 
 
 @ti.kernel
-def _shift(gx: float, gy: float, mach: float, cfl: float, h: float, dp: float) -> ti.types.vector(2, float):
-    return SH.capped(SH.shift_of(ti.Vector([gx, gy]), mach, cfl, h), dp)
+def _shift(gx: float, gy: float, speed: float, dt: float, h: float) -> ti.types.vector(2, float):
+    return SH.capped(SH.shift_of(ti.Vector([gx, gy]), speed, dt, h, 1.0 / C0), speed * dt)
 
 
 @ti.kernel
-def _inward(dx: float, dy: float, nx: float, ny: float) -> ti.types.vector(2, float):
-    return SH.without_outward_part(ti.Vector([dx, dy]), ti.Vector([nx, ny]))
+def _inward(dx: float, dy: float, nx: float, ny: float, weight: float) -> ti.types.vector(2, float):
+    return SH.without_outward_part(ti.Vector([dx, dy]), ti.Vector([nx, ny]), weight)
+
+
+@ti.kernel
+def _weight_and_normal(g_h: float, gx: float, gy: float) -> ti.types.vector(3, float):
+    lam = FS.surface_weight(g_h)
+    n = FS.outward_normal(ti.Vector([gx, gy]), lam)
+    return ti.Vector([lam, n[0], n[1]])
 
 
 def test_pair_terms_by_hand():
@@ -70,17 +84,28 @@ def test_pair_terms_by_hand():
     assert out[0] == pytest.approx(-2.0 * -3.0 * 0.25)  # -V F r^2 = 1.5
     factor = 2.0 * (1.0 + 0.2 * 0.5 ** 4)  # V (1 + R (W/W(dp))^4), R = 0.2
     assert (out[1], out[2]) == pytest.approx((factor, -2.0 * factor))
-    # -CFL Ma (2h)^2 grad C: 0.25 * 0.15 * 4 * 0.02^2 = 6e-5 m^2 times grad C
-    d = _shift(0.5, -0.25, 0.15, 0.25, 0.02, 0.01)
-    assert (d[0], d[1]) == pytest.approx((-3e-5, 1.5e-5))
-    d = _shift(100.0, 0.0, 0.15, 0.25, 0.02, 0.01)  # 6e-3 m, capped at 0.1 dp along -grad C
-    assert (d[0], d[1]) == pytest.approx((-1e-3, 0.0))
-    t = _inward(1.0, 2.0, 0.0, 1.0)  # outward along n = +y: that part removed, the tangent kept
+    # -4 h U (1 + U/c0) dt grad C: 4 * 0.02 * 3 * (1 + 3/20) * 1e-3 = 2.76e-4 m^2 times grad C
+    d = _shift(0.5, -0.25, 3.0, 1e-3, 0.02)
+    assert (d[0], d[1]) == pytest.approx((-1.38e-4, 6.9e-5))
+    d = _shift(0.5, -0.25, 3.0, 2e-3, 0.02)  # twice the time, twice the shift
+    assert (d[0], d[1]) == pytest.approx((-2.76e-4, 1.38e-4))
+    d = _shift(100.0, 0.0, 3.0, 1e-3, 0.02)  # 2.76e-2 m, capped at U dt = 3e-3 m along -grad C
+    assert (d[0], d[1]) == pytest.approx((-3e-3, 0.0))
+    t = _inward(1.0, 2.0, 0.0, 1.0, 1.0)  # outward along n = +y: that part removed, the tangent kept
     assert (t[0], t[1]) == pytest.approx((1.0, 0.0))
-    t = _inward(1.0, -2.0, 0.0, 1.0)  # inward: kept
+    t = _inward(1.0, 2.0, 0.0, 1.0, 0.25)  # a quarter of it removed
+    assert (t[0], t[1]) == pytest.approx((1.0, 1.5))
+    t = _inward(1.0, -2.0, 0.0, 1.0, 1.0)  # inward: kept
     assert (t[0], t[1]) == (1.0, -2.0)
-    t = _inward(1.0, 2.0, 0.0, 0.0)  # no normal: unchanged
+    t = _inward(1.0, 2.0, 0.0, 0.0, 1.0)  # no normal: unchanged
     assert (t[0], t[1]) == (1.0, 2.0)
+    # the surface weight, a ramp of h |<grad C>| from 0.06 to 0.11; the normal -<grad C>/|<grad C>| only where it is > 0
+    for g_h, lam in ((0.0, 0.0), (0.06, 0.0), (0.085, 0.5), (0.11, 1.0), (0.3, 1.0)):
+        assert _weight_and_normal(g_h, 0.0, 0.0)[0] == pytest.approx(lam, abs=1e-12)
+    out = _weight_and_normal(0.2, 3.0, -4.0)
+    assert (out[0], out[1], out[2]) == pytest.approx((1.0, -0.6, 0.8))
+    out = _weight_and_normal(0.05, 3.0, -4.0)
+    assert (out[0], out[1], out[2]) == (0.0, 0.0, 0.0)
 
 
 # ------------------------------------------------------------ free-surface detection
@@ -107,6 +132,19 @@ def test_free_surface_is_the_outer_row_of_a_block_and_the_band_its_support():
         rows = (depth == k) & (np.minimum(ixr, nx - 1 - ixr) > 3) & (np.minimum(iyr, ny - 1 - iyr) >= k)
         assert div[rows] == pytest.approx(expected, abs=0.001)
     assert div[inner_corner] == pytest.approx(1.295, abs=0.001)
+    # the surface weight's argument h |<grad C>| row by row (free_surface.py's figures, computed apart with
+    # numpy), away from the corners: lambda 1 on the three rows the truncation sets, 0 from the fourth in
+    g_h, lam = by_id(s, s.free_surface.gradient_h), by_id(s, s.free_surface.weight)
+    far = np.minimum(ixr, nx - 1 - ixr) >= 8
+    for k, expected in ((0, 0.3377), (1, 0.2872), (2, 0.1308), (3, 0.0314), (4, 0.0038)):
+        rows = far & (np.minimum(iyr, ny - 1 - iyr) == k)
+        assert g_h[rows] == pytest.approx(expected, abs=2e-4), k
+    assert np.all(lam[far & (np.minimum(iyr, ny - 1 - iyr) <= 2)] == 1.0)
+    assert np.all(lam[depth >= 3] == 0.0) and np.all(lam[depth == 0] == 1.0)
+    n = by_id(s, s.free_surface.normal)
+    top = far & (iyr == ny - 1)
+    assert np.allclose(n[top], (0.0, 1.0), atol=1e-12)  # outward, unit
+    assert np.all(n[depth >= 3] == 0.0)  # no normal where the surface is not
 
 
 def test_a_walled_periodic_channel_has_no_free_surface():
@@ -187,20 +225,71 @@ def test_disordered_block_relaxes_towards_uniform_spacing():
     assert std1 < 0.5 * std0 and min1 > min0 + 0.1
 
 
-def test_clumped_pair_on_the_surface_moves_apart_and_stays_in():
-    """A particle 0.05 dp below its neighbour on the top row of a moving lattice: the pair's push
-    apart is kept whole (the outward correction applies to the far neighbours' part only), so the
-    pair separates; the top row is not pushed out of the fluid by more than the clump's push."""
-    n = 20
-    x = block(n, n)
-    top = int(np.argmax(x[:, 1] + 1e-6 * np.abs(x[:, 0] - 0.1)))  # the top row's middle particle
-    extra = x[top] - np.array([0.0, 0.05 * DP])
-    x = np.vstack([x, extra])
-    s = solver_over(x, (2.0, 0.0))
-    shift_only(s, times=20)
+def test_flat_surface_in_uniform_motion_stays_put_and_a_clumped_pair_on_it_separates():
+    """A strip periodic in x, moving along it, its bulk disordered, with a particle 0.05 dp below its
+    neighbour on the top row: over 1000 shifts no particle of the two surface rows moves outwards by
+    more than 0.02 dp (before: the clumped pair's push kept whole moved its top particle out 0.42 dp
+    in 20 shifts), and the pair separates (by its inner particle's inward shift)."""
+    nx, ny = 24, 14
+    x = block(nx, ny)
+    rng = np.random.default_rng(2)
+    ix, iy = [a.ravel() for a in np.meshgrid(np.arange(nx), np.arange(ny))]
+    inner = (iy < ny - 1) & (iy > 0)
+    x[inner] += rng.uniform(-0.15, 0.15, (int(inner.sum()), 2)) * DP
+    top_row, bottom_row = np.flatnonzero(iy == ny - 1), np.flatnonzero(iy == 0)
+    top = int(top_row[nx // 2])
+    x = np.vstack([x, x[top] - np.array([0.0, 0.05 * DP])])
+    s = solver_over(x, (2.0, 0.0), period=nx * DP)
+    shift_only(s, times=1000)
     p = by_id(s, s.particles.x)
-    assert np.linalg.norm(p[top] - p[-1]) > 0.5 * DP
-    assert p[top, 1] - x[top, 1] < 0.5 * DP and np.max(p[:n * n, 1]) < x[top, 1] + 0.5 * DP
+    outward = np.concatenate([p[top_row, 1] - x[top_row, 1], x[bottom_row, 1] - p[bottom_row, 1]]) / DP
+    print(f"largest outward move {np.max(outward):.4f} dp; the pair {np.linalg.norm(p[top] - p[-1]) / DP:.3f} dp apart")
+    assert np.max(outward) < 0.02, np.max(outward)
+    gap = p[top] - p[-1]
+    gap[0] -= nx * DP * np.round(gap[0] / (nx * DP))  # the periodic image
+    assert np.linalg.norm(gap) > 0.5 * DP
+
+
+def test_shift_is_per_unit_time():
+    """Two shifts of dt/2 move a disordered block as one of dt, to second order in the shift (before,
+    each shift moved by the configured CFL's amount whatever the step: twice as far); the shift of
+    one step is linear in dt where the cap does not bind."""
+    rng = np.random.default_rng(13)
+    x0 = block(16, 16)
+    x = x0 + rng.uniform(-0.2, 0.2, x0.shape) * DP
+    dt = 2e-4
+    moved = {}
+    for label, steps in (("one", [dt]), ("halves", [dt / 2, dt / 2]), ("double", [2 * dt])):
+        s = solver_over(x, (2.0, 0.0))
+        for step in steps:
+            shift_only(s, dt=step)
+        moved[label] = by_id(s, s.particles.x) - x
+    scale = np.max(np.linalg.norm(moved["one"], axis=1))
+    assert scale > 1e-3 * DP
+    assert np.max(np.linalg.norm(moved["halves"] - moved["one"], axis=1)) < 0.05 * scale
+    assert np.max(np.abs(moved["double"] - 2 * moved["one"])) < 1e-12 * DP
+
+
+def test_angular_momentum_change_of_a_rotating_block_within_its_measured_bound():
+    """A disordered block in rigid rotation, shifted 60 times: the linear momentum is untouched to the
+    bit (the velocities are), the angular momentum changes by sum m delta r x v exactly (the positions
+    alone move), and by at most ANGULAR_BOUND of itself (measured: -0.803 %)."""
+    rng = np.random.default_rng(17)
+    x0 = block(20, 20)
+    x = x0 + rng.uniform(-0.2, 0.2, x0.shape) * DP
+    centre = x.mean(axis=0)
+    omega = 40.0  # [1/s]: 4 m/s at the block's corners
+    v = omega * np.column_stack([-(x[:, 1] - centre[1]), x[:, 0] - centre[0]])
+    s = solver_over(x, v)
+    shift_only(s, times=60)
+    p, u = by_id(s, s.particles.x), by_id(s, s.particles.v)
+    assert np.array_equal(u, v)
+    cross = lambda a, b: a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]  # noqa: E731
+    l0, l1 = np.sum(cross(x - centre, v)), np.sum(cross(p - centre, v))
+    assert l1 - l0 == pytest.approx(np.sum(cross(p - x, v)), rel=1e-9)
+    change = (l1 - l0) / l0
+    print(f"angular momentum change over 60 shifts: {100 * change:+.4f} %")
+    assert abs(change) < ANGULAR_BOUND
 
 
 def test_a_step_shifts_as_the_shift_alone_would():
@@ -224,7 +313,7 @@ def test_a_step_shifts_as_the_shift_alone_would():
         s.step(dt)
         stepped = by_id(s, s.particles.x)
         alone = solver_over(x + dt * v, v)
-        alone.shifter.shift(float(v @ v))
+        alone.shifter.shift(dt, float(v @ v))
         shifted = by_id(alone, alone.particles.x)
         moved = np.linalg.norm(shifted - (x + dt * v), axis=1)
         assert np.max(moved) > 1e-3 * DP  # the block is disordered: the shift is not nil
@@ -267,11 +356,12 @@ def test_shifting_keeps_velocity_and_moves_density_with_the_field():
         s = solver_over(x, (2.0, 1.0), rho=rho)
         s.check()
         v0, x_before = by_id(s, s.particles.v), by_id(s, s.particles.x)
-        s.shifter.shift()
+        dt = s.time_step()
+        s.shifter.shift(dt)
         assert np.array_equal(by_id(s, s.particles.v), v0)
         d = by_id(s, s.particles.x) - x_before
         moved = np.linalg.norm(d, axis=1)
-        assert 0 < np.max(moved) <= SH.MAX_SHIFT * DP * (1 + 1e-12)
+        assert 0 < np.max(moved) <= math.sqrt(5.0) * dt * (1 + 1e-12)  # the cap: U dt, U = |(2, 1)|
         rho1 = by_id(s, s.particles.rho)
         if slope == 0.0:
             assert np.array_equal(rho1, rho)
