@@ -14,15 +14,15 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 if __name__ == "__main__":  # Ctrl-C is answered cleanly from here on, Taichi's import included
-    from taichi_sph import interrupt
+    from taichi_sph.run import interrupt
     interrupt.install("jet_impact")
 
 import numpy as np  # noqa: E402
 
-from taichi_sph import diagnostics, io, simulation  # noqa: E402
-from taichi_sph.config import ConfigError, SolverConfig  # noqa: E402
-from taichi_sph.kernel import SUPPORT_FACTOR  # noqa: E402
-from taichi_sph.particles import FLUID  # noqa: E402
+from taichi_sph.run import diagnostics, io, simulation  # noqa: E402
+from taichi_sph.engine.config import ConfigError, SolverConfig  # noqa: E402
+from taichi_sph.physics.kernel import SUPPORT_FACTOR  # noqa: E402
+from taichi_sph.engine.particles import FLUID  # noqa: E402
 
 
 class JetImpact:
@@ -135,7 +135,7 @@ class JetImpact:
                 f"{summary['particle_steps_per_second']:.3g} particle-steps/s")
 
 
-SCENE = JetImpact  # for runs from Python (tools/study_workers.py)
+SCENE = JetImpact  # for runs from Python (tools/studies/study_workers.py)
 
 
 if __name__ == "__main__":

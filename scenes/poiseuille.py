@@ -11,15 +11,15 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 if __name__ == "__main__":  # Ctrl-C is answered cleanly from here on, Taichi's import included
-    from taichi_sph import interrupt
+    from taichi_sph.run import interrupt
     interrupt.install("poiseuille")
 
 import numpy as np  # noqa: E402
 
-from taichi_sph import io, simulation  # noqa: E402
-from taichi_sph.config import ConfigError, SolverConfig  # noqa: E402
-from taichi_sph.kernel import SUPPORT_FACTOR  # noqa: E402
-from taichi_sph.particles import FLUID, WALL  # noqa: E402
+from taichi_sph.run import io, simulation  # noqa: E402
+from taichi_sph.engine.config import ConfigError, SolverConfig  # noqa: E402
+from taichi_sph.physics.kernel import SUPPORT_FACTOR  # noqa: E402
+from taichi_sph.engine.particles import FLUID, WALL  # noqa: E402
 
 
 class Poiseuille:
@@ -125,7 +125,7 @@ class Poiseuille:
                 f"{summary['particle_steps_per_second']:.3g} particle-steps/s")
 
 
-SCENE = Poiseuille  # for runs from Python (tools/study_workers.py)
+SCENE = Poiseuille  # for runs from Python (tools/studies/study_workers.py)
 
 
 if __name__ == "__main__":

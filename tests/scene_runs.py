@@ -12,7 +12,7 @@ _CACHE = {}
 
 
 def _run(scene, t_end, args):
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     cfg, x, v, rho, kind = scene.build(args)
     solver = Solver(cfg, x, v, rho, kind)
     solver.out_dir = tempfile.mkdtemp(prefix=f"{scene.name}_")  # the scene's CSV outputs

@@ -1,4 +1,4 @@
-"""tools/ab_steps.py: its parsing and ratios (numbers made up, expected figures by hand), its bad
+"""tools/bench/ab_steps.py: its parsing and ratios (numbers made up, expected figures by hand), its bad
 input, and one small run that must time two solvers that really differ in the field given."""
 import json
 import os
@@ -11,7 +11,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 
 import ab_steps  # noqa: E402
-from taichi_sph.config import ConfigError  # noqa: E402
+from taichi_sph.engine.config import ConfigError  # noqa: E402
 
 
 def test_overrides_cast_each_field_to_its_type():
@@ -51,7 +51,7 @@ def test_bad_input_is_one_line_and_exit_2(capsys):
 
 def test_a_small_run_times_both_solvers_as_configured(tmp_path):
     out = tmp_path / "ab.json"
-    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "ab_steps.py"), "--scene", "poiseuille",
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "bench", "ab_steps.py"), "--scene", "poiseuille",
                         "--dp", "0.04", "--threads", "1", "--a", "neighbour_skin=0", "--blocks", "2",
                         "--block-steps", "3", "--warmup", "1", "--json", str(out)],
                        capture_output=True, text=True, timeout=300)
@@ -71,7 +71,7 @@ def test_a_small_run_times_both_solvers_as_configured(tmp_path):
 def test_a_rev_times_an_earlier_commits_own_solver(tmp_path):
     """--a-rev: A is HEAD's code imported under another package name; both run the same steps."""
     out = tmp_path / "ab.json"
-    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "ab_steps.py"), "--scene", "poiseuille",
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "bench", "ab_steps.py"), "--scene", "poiseuille",
                         "--dp", "0.04", "--threads", "1", "--blocks", "2", "--block-steps", "2", "--warmup", "1",
                         "--a-rev", "HEAD", "--cache", str(tmp_path / "c"), "--json", str(out)],
                        capture_output=True, text=True, cwd=ROOT, timeout=600)

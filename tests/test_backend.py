@@ -3,7 +3,7 @@ GPU the run falls back to the CPU with one warning line and exit 0 (it used to s
 import json
 
 from conftest import run_script
-from taichi_sph import backend
+from taichi_sph.platform import backend
 
 
 def test_gpu_order_is_cuda_then_vulkan_and_stops_at_the_first_that_works():

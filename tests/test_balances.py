@@ -9,8 +9,8 @@ import types
 import numpy as np
 import pytest
 
-from taichi_sph.config import SolverConfig
-from taichi_sph.particles import FLUID
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.engine.particles import FLUID
 
 RHO0 = 1000.0
 
@@ -18,7 +18,7 @@ RHO0 = 1000.0
 def _compressed_patch(integrator, muscl, alpha=2.0, ratio=1.1, nb=20, dp=0.01):
     """A square lattice patch at rho = ratio rho0 (spacing dp / sqrt(ratio), so that the
     particle volume m / rho is the lattice cell), velocity v = -alpha (x - c)."""
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     spacing = dp / np.sqrt(ratio)
     k = (np.arange(nb) + 0.5) * spacing
     gx, gy = np.meshgrid(k, k)
@@ -57,7 +57,7 @@ def test_uniform_compression_density_rate(integrator, muscl):
 def _poiseuille_at_rest_state(dp, beta="zhang", eta=0.0):
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scenes"))
     from poiseuille import Poiseuille
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     scene = Poiseuille()
     args = types.SimpleNamespace(dp=dp, c0=10.0, h_factor=2.0, beta=beta, eta=eta, muscl=False, cfl=0.25,
                                  beta_stats=False, integrator="midpoint")
@@ -93,7 +93,7 @@ def test_exact_poiseuille_profile_is_steady(dp):
 
 def test_density_band_guard():
     """The guard trips exactly when |rho/rho0 - 1| exceeds density_band."""
-    from taichi_sph.solver import DENSITY_OUT_OF_BAND, OK, Solver
+    from taichi_sph.engine.solver import DENSITY_OUT_OF_BAND, OK, Solver
     x = np.array([[0.0, 0.0], [0.05, 0.0], [0.0, 0.05]])
     results = {}
     for ratio, band in ((1.4, 0.5), (1.6, 0.5), (0.55, 0.5), (0.45, 0.5), (1.25, 0.2)):

@@ -1,5 +1,5 @@
-"""tools/baseline_solver.py solves the same problem as the package's Solver (so that the
-speed-up tools/bench.py reports compares like with like).
+"""tools/bench/baseline_solver.py solves the same problem as the package's Solver (so that the
+speed-up tools/bench/bench.py reports compares like with like).
 
 Tolerance. The integrators differ (the package: its midpoint leapfrog, one fused pair loop a
 step, or position Verlet; the baseline: symplectic predictor-corrector, two force evaluations a
@@ -42,7 +42,7 @@ def _eos(cfg, rho):
 def pair(request):
     from baseline_solver import BaselineSolver
     from jet_impact import JetImpact
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     muscl = request.param
     cfg, x, v, rho, kind = JetImpact().build(_args(muscl))
     pkg = Solver(cfg, x, v, rho, kind)
@@ -108,7 +108,7 @@ def test_rates_agree_on_a_disordered_state(beta, muscl):
     largest rate, f64, every case)."""
     from baseline_solver import BaselineSolver
     from jet_impact import JetImpact
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = _args(muscl)
     args.beta, args.eta = beta, 0.7
     cfg, x, v, rho, kind = JetImpact().build(args)

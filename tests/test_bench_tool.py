@@ -1,4 +1,4 @@
-"""tools/bench.py's bookkeeping: the fixed-cost fit, the result keys (with and without --skin),
+"""tools/bench/bench.py's bookkeeping: the fixed-cost fit, the result keys (with and without --skin),
 the summary of fabricated runs, the configurations it times. No timing here (timings belong to
 the tool): every number below is made up and its expected figure computed by hand."""
 import os
@@ -127,7 +127,7 @@ def test_recompile_c0_is_new_for_every_configuration():
 
 def test_skin_without_the_config_field_fails_in_one_line():
     import dataclasses
-    from taichi_sph.config import ConfigError, SolverConfig
+    from taichi_sph.engine.config import ConfigError, SolverConfig
 
     @dataclasses.dataclass
     class OldConfig:  # an older tree's SolverConfig, timed side by side

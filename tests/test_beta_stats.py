@@ -6,8 +6,8 @@ acting on the separating pair below and new on the approaching one."""
 import numpy as np
 import pytest
 
-from taichi_sph.config import SolverConfig
-from taichi_sph.particles import FLUID
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.engine.particles import FLUID
 
 
 _SOLVERS = {}  # one solver (one compilation) per beta kind, reused with new velocities
@@ -17,7 +17,7 @@ X_PAIR = np.array([[0.0, 0.0], [0.1, 0.0]])  # e_01 = (1, 0): U_l = v0_x, U_r = 
 
 
 def _solver(beta, c0=10.0, eta=3.0, integrator="midpoint"):
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     key = (beta, integrator)
     if key not in _SOLVERS:
         cfg = SolverConfig(dp=0.1, c0=c0, beta=beta, eta=eta, domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0),
@@ -58,7 +58,7 @@ def test_beta_of_one_pair(beta, v0, v1, expected, integrator):
 
 
 def test_statistics_are_off_by_default():
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     cfg = SolverConfig(dp=0.1, c0=10.0, domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0))
     s = Solver(cfg, np.array([[0.0, 0.0], [0.1, 0.0]]), np.zeros((2, 2)), np.full(2, 1000.0), np.zeros(2))
     assert not hasattr(s, "beta_stats")  # no field, no recording code: no cost when off
@@ -99,8 +99,8 @@ def test_statistics_count_the_pairs_within_the_support_only(muscl):
     """First order, the force loop also runs over the lists' candidates up to the skin beyond
     the support (their terms vanish there); the statistics must not count them. A pair 1.05
     supports apart is such a candidate (skin 0.5 dp = 0.125 support); one 0.95 apart a pair."""
-    from taichi_sph.kernel import SUPPORT_FACTOR
-    from taichi_sph.solver import Solver
+    from taichi_sph.physics.kernel import SUPPORT_FACTOR
+    from taichi_sph.engine.solver import Solver
     for gap, expected in ((1.05, 0), (0.95, 1)):
         cfg = SolverConfig(dp=0.1, c0=10.0, beta="zhang", domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0),
                            collect_beta_stats=True, muscl=muscl)
@@ -118,7 +118,7 @@ def test_advance_records_its_last_step_alone(integrator):
     rates loop): the state and the statistics at its end are those of a solver that records
     every step, and only the last step records. Not bitwise: the recording pair loop is compiled
     apart (it does not vectorise), so its sums round otherwise in the last bit."""
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     rng = np.random.default_rng(7)
     g = np.arange(8) * 0.1
     x = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2) + 0.02 * rng.standard_normal((64, 2))

@@ -1,14 +1,14 @@
-"""Solid walls (taichi_sph/boundary.py, Solver._wall_states) and a hydrostatic water column (docs/scheme.md §7)."""
+"""Solid walls (taichi_sph/physics/boundary.py, Solver._wall_states) and a hydrostatic water column (docs/scheme.md §7)."""
 import math
 
 import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph import boundary
-from taichi_sph.config import SolverConfig
-from taichi_sph.particles import FLUID, WALL
-from taichi_sph.solver import OK, Solver
+from taichi_sph.physics import boundary
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.engine.particles import FLUID, WALL
+from taichi_sph.engine.solver import OK, Solver
 
 
 # ------------------------------------------------------------------ wrappers

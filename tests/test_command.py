@@ -1,4 +1,4 @@
-"""`taichi-sph` (taichi_sph/command.py): every subcommand listed, a bad one refused in one line
+"""`taichi-sph` (taichi_sph/run/command.py): every subcommand listed, a bad one refused in one line
 with exit 2, and, installed by pip into a fresh environment, the command runs from an empty
 folder: its help, both scenes, and the study's and the report's help."""
 import json
@@ -6,7 +6,8 @@ import os
 import subprocess
 import sys
 
-from taichi_sph import command, paths
+from taichi_sph.run import command
+from taichi_sph.platform import paths
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -63,3 +64,16 @@ def test_the_installed_command_runs_from_an_empty_folder(tmp_path):
     import_from = subprocess.run([str(py), "-c", "import taichi_sph; print(taichi_sph.__file__)"], capture_output=True,
                                  text=True, cwd=work, env=env).stdout
     assert str(site) in import_from  # the installed package ran, not the checkout
+
+
+def test_the_former_flat_names_are_the_moved_modules():
+    """taichi_sph.<module> of the flat layout imports the module of its layer itself."""
+    import importlib
+    from taichi_sph.engine import solver
+    from taichi_sph.run import simulation
+    assert importlib.import_module("taichi_sph.solver") is solver
+    from taichi_sph.config import SolverConfig
+    from taichi_sph.engine.config import SolverConfig as moved
+    assert SolverConfig is moved
+    from taichi_sph import simulation as old
+    assert old is simulation

@@ -1,4 +1,4 @@
-"""tools/compare_commit.py and tools/scene_speed.py: the flags an older scene lacks are left
+"""tools/bench/compare_commit.py and tools/bench/scene_speed.py: the flags an older scene lacks are left
 out with their values, a bad revision is one line and exit 2, and one real comparison (this
 tree against its own HEAD, one Poiseuille run a side) times both sides from their summaries."""
 import json
@@ -33,7 +33,7 @@ def test_cpu_model_is_named():
 
 
 def test_bad_revision_is_one_line_and_exit_2(tmp_path):
-    proc = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "compare_commit.py"), "no-such-rev-xyz",
+    proc = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "bench", "compare_commit.py"), "no-such-rev-xyz",
                            "--cache", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "error" in proc.stderr
@@ -42,7 +42,7 @@ def test_bad_revision_is_one_line_and_exit_2(tmp_path):
 @pytest.mark.skipif(not os.path.isdir(os.path.join(ROOT, ".git")), reason="needs the git repository")
 def test_a_comparison_times_both_sides(tmp_path):
     out = tmp_path / "cmp.json"
-    proc = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "compare_commit.py"), "HEAD",
+    proc = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "bench", "compare_commit.py"), "HEAD",
                            "--case", "poiseuille", "--repeat", "1", "--threads", "1", "--cache", str(tmp_path / "c"),
                            "--json", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr

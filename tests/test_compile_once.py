@@ -1,4 +1,4 @@
-"""Kernels depend on the scheme, not on the run's numbers (taichi_sph/run_parameters.py): a
+"""Kernels depend on the scheme, not on the run's numbers (taichi_sph/engine/run_parameters.py): a
 second run of a compiled scheme with other numbers compiles nothing, and each solver reads its
 own numbers."""
 import json
@@ -45,9 +45,9 @@ def test_other_c0_eta_and_cfl_compile_no_new_kernel(tmp_path):
 
 
 def _solver(c0, eta=3.0):
-    from taichi_sph.config import SolverConfig
-    from taichi_sph.particles import FLUID
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.config import SolverConfig
+    from taichi_sph.engine.particles import FLUID
+    from taichi_sph.engine.solver import Solver
     n = 8
     x = np.stack(np.meshgrid(np.arange(n) * 0.1, np.arange(n) * 0.1), axis=-1).reshape(-1, 2) + 0.5
     rho = 1000.0 + np.linspace(0.0, 5.0, n * n)

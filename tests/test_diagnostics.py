@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from taichi_sph import diagnostics as D
-from taichi_sph import voids as V
-from taichi_sph.config import SolverConfig
-from taichi_sph.particles import FLUID
+from taichi_sph.run import diagnostics as D
+from taichi_sph.run import voids as V
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.engine.particles import FLUID
 
 DP, C0, RHO0 = 0.01, 20.0, 1000.0
 P_REF = RHO0 * C0 * 1.0
@@ -23,7 +23,7 @@ def lattice(n=20, dp=DP):
 
 def probe(x, v=None, rho=None):
     """Solver over the set, binned and listed as at a snapshot; the probe's figures and arrays."""
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     n = len(x)
     v = np.zeros((n, 2)) if v is None else v
     rho = np.full(n, RHO0) if rho is None else rho

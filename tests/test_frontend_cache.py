@@ -1,18 +1,18 @@
-"""The memoised frontend steps (taichi_sph/frontend_cache.py) return exactly what Taichi's own
+"""The memoised frontend steps (taichi_sph/platform/frontend_cache.py) return exactly what Taichi's own
 functions return, so the compiled kernels and their offline-cache keys do not change."""
 import inspect
 import textwrap
 
 import numpy as np
 
-from taichi_sph import frontend_cache
+from taichi_sph.platform import frontend_cache
 from test_compile_once import _kernels, _poiseuille
 
 
 def _muscl_solver_with_walls():
-    from taichi_sph.config import SolverConfig
-    from taichi_sph.particles import FLUID, WALL
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.config import SolverConfig
+    from taichi_sph.engine.particles import FLUID, WALL
+    from taichi_sph.engine.solver import Solver
     n = 10
     x = np.stack(np.meshgrid(np.arange(n) * 0.1, np.arange(n) * 0.1), axis=-1).reshape(-1, 2) + 0.5
     kind = np.where(x[:, 1] < 0.65, WALL, FLUID)

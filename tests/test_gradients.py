@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from taichi_sph.config import SolverConfig
-from taichi_sph.particles import FLUID
-from taichi_sph.solver import Solver
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.engine.particles import FLUID
+from taichi_sph.engine.solver import Solver
 
 DP = 0.01
 NB = 20  # particles per side of the block

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from jet_impact import JetImpact
-from taichi_sph.config import ConfigError
+from taichi_sph.engine.config import ConfigError
 
 
 def jet_args(**kw):
@@ -46,7 +46,7 @@ def test_offset_geometry():
 def test_offset_impact_conserves_angular_momentum():
     """The pair forces are central (along r_ij) and the drift-kick-drift step keeps a central
     force's angular momentum, so L = sum m (x v_y - y v_x) = -2 N m U F width/2 stays."""
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = jet_args(offset=0.5, muscl=True, beta="zhang", eta=0.3)
     cfg, x, v, rho, kind = JetImpact().build(args)
     solver = Solver(cfg, x, v, rho, kind)

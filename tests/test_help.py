@@ -9,11 +9,11 @@ import pytest
 from conftest import ROOT, run_script
 
 SCRIPTS = sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "scenes", "*.py"))
-                 + glob.glob(os.path.join(ROOT, "tools", "*.py")))
+                 + glob.glob(os.path.join(ROOT, "tools", "*", "*.py")))
 
 
 def test_every_script_is_covered():
-    assert "scenes/jet_impact.py" in SCRIPTS and "tools/summarize_runs.py" in SCRIPTS and len(SCRIPTS) >= 16
+    assert "scenes/jet_impact.py" in SCRIPTS and "tools/studies/summarize_runs.py" in SCRIPTS and len(SCRIPTS) >= 16
 
 
 @pytest.mark.parametrize("script", SCRIPTS)

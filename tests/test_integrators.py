@@ -7,7 +7,7 @@ particles), give the observed order log2(e1/e2) of positions, velocities and den
 Second order gives 2 (midpoint measured 1.99-2.02 on this case); a scheme with one
 first-order term gives about 1 (the former verlet: 1.02-1.08).
 
-With shifting on (a shift per unit time, taichi_sph/shifting.py) the runs are made twice: steps
+With shifting on (a shift per unit time, taichi_sph/physics/shifting.py) the runs are made twice: steps
 only landing on the end, and steps cut to land on every 0.0013 s, as a scene's snapshots cut them
 (the shortened step before each). A shift per step instead (the former law) does not converge
 with fixed steps (the shift a unit time doubles with each halving) and gave orders 0.48 / -0.69 /
@@ -19,7 +19,7 @@ import types
 import numpy as np
 import pytest
 
-from taichi_sph.config import INTEGRATORS
+from taichi_sph.engine.config import INTEGRATORS
 
 T_END = 0.01
 STEPS = (16, 32, 64)
@@ -70,7 +70,7 @@ def _orders(runs):
 
 def observed_orders(integrator, muscl=False, shifting="none", cuts=(None,)):
     """{cut_every: {field: order}}, one compilation for all the runs."""
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     cfg, x, v, rho, kind = _jets(integrator, muscl, shifting)
     solver = Solver(cfg, x, v, rho, kind)
     return {c: _orders([_fixed_step_run(solver, (x, v, rho, kind), n, c) for n in STEPS]) for c in cuts}
@@ -96,3 +96,37 @@ def test_unknown_integrator_is_refused_in_one_line():
     proc = run_script("scenes/jet_impact.py", "--integrator", "euler", "--out", "runs/never")
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "euler" in proc.stderr
+
+
+@pytest.mark.parametrize("integrator", ["midpoint", "symplectic"])
+def test_a_timed_step_launches_the_kernels_of_an_untimed_one(integrator, monkeypatch):
+    """Benchmarks time the production path: with solver.timed (tools/bench.py's phases) a step
+    launches the same kernels, with the same compile-time arguments, as a run's step, and ends
+    in the same state to the bit."""
+    from taichi.lang import kernel_impl
+    from jet_impact import JetImpact
+    from taichi_sph.engine.solver import Solver
+    args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.01, c0=20.0, h_factor=2.0, beta="new", eta=3.0,
+                                 muscl=True, cfl=0.25, beta_stats=False, integrator=integrator)
+    launched = {False: [], True: []}
+    original = kernel_impl.Kernel.__call__
+    states = {}
+    for timed in (False, True):
+        cfg, x, v, rho, kind = JetImpact().build(args)
+        cfg.neighbour_skin = 0.05  # lists rebuilt every few steps: both kinds of stage within the 12
+        s = Solver(cfg, x, v, rho, kind)
+        s.initialize()
+
+        def spy(self, *a, _log=launched[timed], **kw):
+            _log.append((self.func.__qualname__, tuple(v for v in a if isinstance(v, bool))))
+            return original(self, *a, **kw)
+        monkeypatch.setattr(kernel_impl.Kernel, "__call__", spy)
+        s.timed = timed
+        for _ in range(12):  # rebuilds and steps on the lists of a build
+            s.step(2e-4)
+        monkeypatch.setattr(kernel_impl.Kernel, "__call__", original)
+        states[timed] = s.particles.to_numpy()
+    assert launched[True] == launched[False] and len(set(launched[False])) >= 3
+    assert 3 <= s.list_builds < 12  # rebuilt at some steps, not at others
+    for key in ("position", "velocity", "density"):
+        np.testing.assert_array_equal(states[True][key], states[False][key])

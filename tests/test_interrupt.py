@@ -16,7 +16,7 @@ import h5py
 import pytest
 
 from conftest import ROOT
-from taichi_sph import interrupt
+from taichi_sph.run import interrupt
 
 LONG_JETS = ["scenes/jet_impact.py", "--dp", "0.02", "--t-end", "5", "--snapshot-every", "0.002",
              "--quiet", "--no-pictures"]
@@ -136,7 +136,7 @@ def test_an_ignored_sigint_stays_ignored():
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_inside_a_deferred_block_comes_after_it(sig):
     """A snapshot (HDF5 group and its entry, a picture) is written whole: the signal waits."""
-    from taichi_sph import io
+    from taichi_sph.run import io
     seen = []
     previous = signal.signal(sig, lambda s, f: seen.append(("handler", s)))
     try:

@@ -59,7 +59,7 @@ def test_total_momentum_conserved_for_asymmetric_motion():
     """The pair forces are antisymmetric (P*_ij = P*_ji, grad_i W_ij = -grad_j W_ji), with and
     without MUSCL, so sum m v is conserved for any velocity field."""
     from jet_impact import JetImpact
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.02, c0=20.0, h_factor=2.0, beta="zhang",
                                  eta=3.0, muscl=True, cfl=0.25)
     cfg, x, v, rho, kind = JetImpact().build(args)
@@ -115,7 +115,7 @@ def test_guard_trips_and_keeps_snapshots(tmp_path):
 def test_runs_are_bitwise_repeatable():
     """docs/scheme.md §9: the stable order inside each cell makes every neighbour sum, and the run, repeatable."""
     from jet_impact import JetImpact
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.01, c0=20.0, h_factor=2.0, beta="new",
                                  eta=3.0, muscl=True, cfl=0.25)
     results = []

@@ -1,11 +1,11 @@
-"""Wendland C2 kernel (taichi_sph/kernel.py): values, derivative, lattice sums, gradient direction."""
+"""Wendland C2 kernel (taichi_sph/physics/kernel.py): values, derivative, lattice sums, gradient direction."""
 import math
 
 import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph.kernel import (SUPPORT_FACTOR, kernel_gradient, kernel_gradient_factor, wendland_c2,
+from taichi_sph.physics.kernel import (SUPPORT_FACTOR, kernel_gradient, kernel_gradient_factor, wendland_c2,
                                wendland_c2_dwdr)
 
 

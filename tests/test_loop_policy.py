@@ -1,4 +1,4 @@
-"""Small runs' loops on one thread (taichi_sph/loop_policy.py): the results of the parallel loops
+"""Small runs' loops on one thread (taichi_sph/platform/loop_policy.py): the results of the parallel loops
 to round-off, for all three integrators, with walls and MUSCL. Not bit for bit: every sum over
 neighbours is a gather in the list's order and every reduction a max, but LLVM contracts the
 arithmetic of a loop body compiled for the thread pool and of the same body inlined in a serial
@@ -9,13 +9,13 @@ import types
 import numpy as np
 import pytest
 
-from taichi_sph import loop_policy
+from taichi_sph.platform import loop_policy
 
 
 def _run(monkeypatch, serial, integrator, scene):
     monkeypatch.setattr(loop_policy, "CHEAP_SERIAL_BELOW", 10**9 if serial else 0)
     monkeypatch.setattr(loop_policy, "PAIR_SERIAL_BELOW", 10**9 if serial else 0)
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     if scene == "jets":
         from jet_impact import JetImpact
         args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.01, c0=20.0, h_factor=2.0, beta="new", eta=3.0,

@@ -1,9 +1,9 @@
-"""MUSCL reconstruction with the Van Leer limiter (taichi_sph/muscl.py, docs/scheme.md §3)."""
+"""MUSCL reconstruction with the Van Leer limiter (taichi_sph/physics/muscl.py, docs/scheme.md §3)."""
 import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph.muscl import limited_half_slope, reconstruct_pair_scalar, reconstruct_pair_vector, van_leer
+from taichi_sph.physics.muscl import limited_half_slope, reconstruct_pair_scalar, reconstruct_pair_vector, van_leer
 
 
 # ------------------------------------------------------------------ wrappers

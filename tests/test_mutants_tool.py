@@ -1,4 +1,4 @@
-"""tools/mutants.py: the pattern location and the outcome parsing (the tool itself is not run)."""
+"""tools/testing/mutants.py: the pattern location and the outcome parsing (the tool itself is not run)."""
 import ast
 import os
 import sys

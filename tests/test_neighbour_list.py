@@ -1,4 +1,4 @@
-"""Neighbour lists (taichi_sph/neighbour_list.py): the same pairs, in the same order, as the
+"""Neighbour lists (taichi_sph/engine/neighbour_list.py): the same pairs, in the same order, as the
 cell grid; overflow falls back to the grid and is reported, never truncated."""
 import types
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph.neighbour_list import NeighbourList, default_capacity
-from taichi_sph.neighbours import CellGrid
+from taichi_sph.engine.neighbour_list import NeighbourList, default_capacity
+from taichi_sph.engine.neighbours import CellGrid
 
 
 @ti.data_oriented
@@ -99,7 +99,7 @@ def test_solver_results_do_not_depend_on_the_capacity():
     last bits (the compiler contracts the arithmetic of the loops differently, and MUSCL's
     refreshed lists may hold a pair that came back within the support out of the grid's order)."""
     from jet_impact import JetImpact
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.01, c0=20.0, h_factor=2.0, beta="new",
                                  eta=3.0, muscl=True, cfl=0.25, beta_stats=False)
     states = []
@@ -128,7 +128,7 @@ OVERFLOWING_RUN = """
 import sys
 sys.path.insert(0, sys.argv[1])
 from jet_impact import JetImpact
-from taichi_sph import simulation
+from taichi_sph.run import simulation
 
 class FewSlots(JetImpact):
     def build(self, args):

@@ -1,4 +1,4 @@
-"""Cell-linked list (taichi_sph/neighbours.py) against brute force in numpy."""
+"""Cell-linked list (taichi_sph/engine/neighbours.py) against brute force in numpy."""
 import inspect
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph.neighbours import SCAN_BLOCK, CellGrid
+from taichi_sph.engine.neighbours import SCAN_BLOCK, CellGrid
 
 
 @ti.data_oriented
@@ -296,7 +296,7 @@ def test_rejects_bad_regions():
 
 
 def test_fitting_reach_shrinks_the_reach_only_on_a_large_region():
-    from taichi_sph.neighbours import fitting_reach, grid_cells
+    from taichi_sph.engine.neighbours import fitting_reach, grid_cells
     lo, s = (0.0, 0.0), 0.04
     compact, large = (1.0, 1.0), (20.0, 20.0)
     assert grid_cells(lo, compact, s, 4) == 100 * 100 and grid_cells(lo, compact, s, 1) == 25 * 25

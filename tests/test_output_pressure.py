@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import run_script
-from taichi_sph.config import INTEGRATORS
+from taichi_sph.engine.config import INTEGRATORS
 
 C0, RHO0, U = 20.0, 1000.0, 1.0
 P_REF = RHO0 * C0 * U
@@ -59,7 +59,7 @@ def test_scene_figures_use_the_output_pressure(jets):
 def test_solver_pressure_after_steps(integrator):
     """In the solver's fields after any step, for every integrator."""
     from jet_impact import JetImpact
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = types.SimpleNamespace(dp=0.04, speed=U, t_end=0.005, c0=C0, h_factor=2.0, beta="zhang", eta=3.0,
                                  muscl=False, cfl=0.25, integrator=integrator)
     solver = Solver(*JetImpact().build(args))

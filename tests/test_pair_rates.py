@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from taichi_sph.config import SolverConfig
-from taichi_sph.particles import FLUID
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.engine.particles import FLUID
 
 DP, H_FACTOR, C0, RHO0 = 0.1, 2.0, 10.0, 1000.0
 H = H_FACTOR * DP
@@ -118,7 +118,7 @@ _SOLVERS = {}
 
 
 def solver_rates(x, v, rho, beta, eta, muscl, integrator="midpoint"):
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     key = (beta, eta, muscl, integrator)
     if key not in _SOLVERS:
         cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, h_factor=H_FACTOR, beta=beta, eta=eta, muscl=muscl,

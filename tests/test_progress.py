@@ -1,7 +1,7 @@
-"""taichi_sph/progress.py: the time left is the pace since the first step, not since start-up."""
+"""taichi_sph/run/progress.py: the time left is the pace since the first step, not since start-up."""
 import io
 
-from taichi_sph.progress import Progress
+from taichi_sph.run.progress import Progress
 
 
 class Clock:

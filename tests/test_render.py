@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from taichi_sph import render  # noqa: E402
+from taichi_sph.run import render  # noqa: E402
 
 EXT = (0.0, 2.0, 0.0, 1.0)  # 2:1 world box
 W = 400

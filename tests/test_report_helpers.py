@@ -1,4 +1,4 @@
-"""The report's pure helpers (tools/figures.py, tools/report.py) and a report built from hand-made
+"""The report's pure helpers (tools/figures/figures.py, tools/studies/report.py) and a report built from hand-made
 rows and fake run folders: no simulation runs here."""
 import csv
 import math
@@ -187,7 +187,7 @@ def fake_study(tmp_path_factory):
     rows.append(_stab_row(root, "paper", "c0", False, "clean", 0.0, 0.4, speed=1.0))
     rows.append(_stab_row(root, "paper", "new", False, "degraded", 0.1, 0.8, speed=1.0))
     out = str(tmp_path / "report")
-    meta = {"mode": "smoke", "command": "python tools/report.py --smoke --out X", "study_seconds": 12.5,
+    meta = {"mode": "smoke", "command": "python tools/studies/report.py --smoke --out X", "study_seconds": 12.5,
             "date": "2030-01-01 00:00:00 UTC", "taichi_version": "1.7.4"}
     dpi, F.DPI = F.DPI, 40  # small pictures: the test is about content, not looks
     try:
@@ -208,7 +208,7 @@ def test_write_report_from_fake_rows(fake_study):
         assert os.path.exists(os.path.join(out, name + ".csv")), name
     for title in ("## Runs that failed", "## Comparison with the paper", "Observed orders of convergence",
                   "## η sensitivity of zhang", "## Stability of the jets", "## Cost", "## Speed against error",
-                  "## All runs", "python tools/report.py --smoke --out X", "12.5 s", "f64", "1.7.4"):
+                  "## All runs", "python tools/studies/report.py --smoke --out X", "12.5 s", "f64", "1.7.4"):
         assert title in md, title
     # failed runs are listed and stay in the tables as FAILED
     assert "poiseuille_dp0.02_c0_muscl_t1" in md.split("## Comparison with the paper")[0]

@@ -6,7 +6,7 @@ from conftest import run_script
 
 def test_smoke_report_builds(tmp_path):
     out = tmp_path / "report"
-    proc = run_script("tools/report.py", "--smoke", "--out", str(out), "--workers", "2")
+    proc = run_script("tools/studies/report.py", "--smoke", "--out", str(out), "--workers", "2")
     assert proc.returncode == 0, proc.stderr[-2000:]
     text = (out / "report.md").read_text()
     figures = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", text)

@@ -1,9 +1,9 @@
-"""Pair Riemann problem (taichi_sph/riemann.py): beta velocities, U*, P*, V* (docs/scheme.md §2)."""
+"""Pair Riemann problem (taichi_sph/physics/riemann.py): beta velocities, U*, P*, V* (docs/scheme.md §2)."""
 import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph import riemann
+from taichi_sph.physics import riemann
 
 KINDS = riemann.BETA_KINDS
 

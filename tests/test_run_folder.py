@@ -13,8 +13,8 @@ import numpy as np
 from PIL import Image
 
 from conftest import ROOT, run_script
-from taichi_sph import io, outputs
-from taichi_sph.particles import FLUID
+from taichi_sph.run import io, outputs
+from taichi_sph.engine.particles import FLUID
 
 
 def _jets(out, *argv):
@@ -40,7 +40,7 @@ def test_a_rerun_into_the_same_folder_leaves_only_its_own_outputs(tmp_path):
     diag = (out / "diagnostics.csv").read_text().splitlines()
     assert len(diag) == 1 + 3 and "from an earlier run" not in diag
     assert (out / "my_notes.txt").read_text() == "mine" and (out / "pressure_final.png").exists()
-    # the jets' summary: their real width (whole rows), and no phase timings (tools/bench.py has them)
+    # the jets' summary: their real width (whole rows), and no phase timings (tools/bench/bench.py has them)
     assert s["jet_width"] == 17 * 0.04 and s["jet_width_nominal"] == 0.667 and "phase_seconds" not in s
     meta = Image.open(out / "pressure_0001.png").text
     assert "h = 2 dp" in meta["Title"] and meta["Axes"] == "x [m], y [m]"

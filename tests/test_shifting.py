@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph import free_surface as FS
-from taichi_sph import shifting as SH
-from taichi_sph.config import ConfigError, SolverConfig
-from taichi_sph.particles import FLUID
+from taichi_sph.physics import free_surface as FS
+from taichi_sph.physics import shifting as SH
+from taichi_sph.engine.config import ConfigError, SolverConfig
+from taichi_sph.engine.particles import FLUID
 
 from conftest import run_script
 
@@ -29,7 +29,7 @@ def block(nx, ny, dp=DP):
 def solver_over(x, v=None, shifting="delta-plus", rho=None, period=None):
     """A solver over fluid particles x (velocities v, default at rest); period: periodic in x over
     [0, period] (a strip with no side edges)."""
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     n = len(x)
     v = np.zeros((n, 2)) if v is None else np.broadcast_to(v, (n, 2)).copy()
     box = dict(domain_lo=(-0.3, -0.3), domain_hi=(0.6, 0.6))
@@ -151,7 +151,7 @@ def test_a_walled_periodic_channel_has_no_free_surface():
     """Poiseuille: the walls and the periodic wrap complete every fluid particle's support."""
     import types
     from poiseuille import Poiseuille
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     args = types.SimpleNamespace(dp=0.05, t_end=1.0, c0=10.0, h_factor=2.0, beta="new", eta=3.0, muscl=False,
                                  cfl=0.25, beta_stats=False, shifting="delta-plus")
     cfg, x, v, rho, kind = Poiseuille().build(args)
@@ -303,7 +303,7 @@ def test_a_step_shifts_as_the_shift_alone_would():
     x = x0 + rng.uniform(-0.25, 0.25, x0.shape) * DP
     v = np.array([1.5, -0.5])
     for integrator in ("midpoint", "verlet", "symplectic"):
-        from taichi_sph.solver import Solver
+        from taichi_sph.engine.solver import Solver
         n = len(x)
         cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.3, -0.3), domain_hi=(0.6, 0.6),
                            shifting="delta-plus", integrator=integrator)

@@ -83,7 +83,7 @@ def test_ctrl_c_twice_is_one_line_and_exit_130(tmp_path):
     import subprocess
     import time
     out = tmp_path / "study"
-    proc = subprocess.Popen([sys.executable, os.path.join(ROOT, "tools", "study.py"), "--matrix", "smoke",
+    proc = subprocess.Popen([sys.executable, os.path.join(ROOT, "tools", "studies", "study.py"), "--matrix", "smoke",
                              "--out", str(out), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, cwd=ROOT, start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_sph.config import SolverConfig
-from taichi_sph.kernel import SUPPORT_FACTOR, wendland_c2
-from taichi_sph.particles import FLUID
+from taichi_sph.engine.config import SolverConfig
+from taichi_sph.physics.kernel import SUPPORT_FACTOR, wendland_c2
+from taichi_sph.engine.particles import FLUID
 
 DP, C0, RHO0 = 0.01, 20.0, 1000.0
 
@@ -69,7 +69,7 @@ def scattered_block(rng, n_side=20, speed=SPEED):
 
 
 def make_solver(x, v, skin, integrator="midpoint", cfl=0.25, muscl=False):
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.5, -0.5), domain_hi=(0.7, 0.7),
                        integrator=integrator, neighbour_skin=skin, density_band=0.9, cfl=cfl, muscl=muscl)
     n = len(x)
@@ -172,7 +172,7 @@ def test_rebuild_criterion_counts_the_drift_to_the_stage():
 
 
 def test_skin_is_refused_out_of_range():
-    from taichi_sph.config import ConfigError
+    from taichi_sph.engine.config import ConfigError
     for bad in (-0.1, 3.0, float("nan")):
         with pytest.raises(ConfigError, match="neighbour_skin"):
             SolverConfig(dp=DP, c0=C0, domain_lo=(0, 0), domain_hi=(1, 1), neighbour_skin=bad).validate()

@@ -1,4 +1,4 @@
-"""Warm runs (taichi_sph/warm.py, tools/study_workers.py): a solver restarted for another run of
+"""Warm runs (taichi_sph/run/warm.py, tools/studies/study_workers.py): a solver restarted for another run of
 its scheme runs bitwise the run a new solver in a process of its own does, and the study's warm
 workers give the isolated runs' results."""
 import json
@@ -47,7 +47,8 @@ def _assert_same_run(a, b):
 WARM_SCRIPT = textwrap.dedent("""
     import json, sys
     sys.path.insert(0, {root!r}); sys.path.insert(0, {root!r} + "/scenes")
-    from taichi_sph import simulation, warm
+    from taichi_sph.run import simulation
+    from taichi_sph.run import warm
     import jet_impact, poiseuille
     session = warm.enable()
     solvers = []
@@ -87,14 +88,14 @@ def test_a_restarted_solver_runs_bitwise_a_new_solvers_run(tmp_path):
 
 
 def _cfg(**kw):
-    from taichi_sph.config import SolverConfig
+    from taichi_sph.engine.config import SolverConfig
     base = dict(dp=0.1, c0=10.0, domain_lo=(0.0, 0.0), domain_hi=(2.0, 2.0), beta="zhang", nu=1e-3)
     base.update(kw)
     return SolverConfig(**base)
 
 
 def test_compile_key_leaves_out_exactly_the_run_time_values():
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.solver import Solver
     kind = np.zeros(16, dtype=np.int32)
     key = Solver.compile_key(_cfg(), kind)
     same = [dict(c0=12.0), dict(eta=0.1), dict(nu=2e-3), dict(cfl=0.2), dict(rho0=998.0), dict(density_band=0.2),
@@ -113,8 +114,8 @@ def test_compile_key_leaves_out_exactly_the_run_time_values():
 
 
 def test_restart_refuses_another_scheme():
-    from taichi_sph.particles import FLUID
-    from taichi_sph.solver import Solver
+    from taichi_sph.engine.particles import FLUID
+    from taichi_sph.engine.solver import Solver
     x = np.stack(np.meshgrid(np.arange(4) * 0.1, np.arange(4) * 0.1), axis=-1).reshape(-1, 2) + 0.5
     args = (x, np.zeros_like(x), np.full(16, 1000.0), np.full(16, FLUID))
     s = Solver(_cfg(), *args)
@@ -216,7 +217,7 @@ def _default_sigint():
                                                 (signal.SIGINT, True, "interrupted by the user")])
 def test_a_stopped_study_ends_its_runs_cleanly_and_leaves_no_worker(tmp_path, sig, group, reason):
     root = tmp_path / "study"
-    proc = subprocess.Popen([sys.executable, "-c", STUDY_SCRIPT.format(tools=os.path.join(ROOT, "tools")), str(root)],
+    proc = subprocess.Popen([sys.executable, "-c", STUDY_SCRIPT.format(tools=os.path.join(ROOT, "tools", "studies")), str(root)],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint, start_new_session=True)
     try:

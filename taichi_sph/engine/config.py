@@ -1,0 +1,78 @@
+"""Run parameters of the solver, validated once, before Taichi is touched."""
+import math
+from dataclasses import asdict, dataclass, field
+
+from ..physics.riemann import BETA_KINDS
+
+
+INTEGRATORS = ("midpoint", "verlet", "symplectic")  # integrators.py
+SHIFTING_FORMS = ("none", "delta-plus")  # shifting.py
+MAX_SKIN = 2.0  # [dp] a wider skin only lengthens the lists
+
+
+class ConfigError(ValueError):
+    """Bad input: reported as one line and a non-zero exit by the scene scripts."""
+
+
+@dataclass
+class SolverConfig:
+    dp: float                      # particle spacing [m]
+    c0: float                      # artificial sound speed [m/s]
+    domain_lo: tuple               # corners of the region particles may occupy [m]
+    domain_hi: tuple
+    rho0: float = 1000.0           # reference density [kg/m^3]
+    h_factor: float = 2.0          # h = h_factor * dp (the paper: 2)
+    beta: str = "new"              # c0 | zhang | new
+    eta: float = 3.0               # zhang's coefficient (eq. 5)
+    muscl: bool = False
+    nu: float = 0.0                # kinematic viscosity [m^2/s]; 0 = inviscid
+    body_force: tuple = (0.0, 0.0)  # [m/s^2]
+    wall_velocity: tuple = (0.0, 0.0)
+    periodic_x: bool = False
+    cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
+    integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two) | symplectic
+    cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench/bench.py)
+    neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi ((support + skin)/dp)^2, rounded up to 8
+    neighbour_skin: float = 0.5    # [dp] the lists' margin (Verlet lists, tools/bench/bench.py); 0: rebuilt every step
+    density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
+    collect_beta_stats: bool = False
+    shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def h(self):
+        return self.h_factor * self.dp
+
+    @property
+    def mass(self):
+        return self.rho0 * self.dp * self.dp
+
+    def validate(self):
+        def positive(name, value):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        positive("dp", self.dp)
+        positive("c0", self.c0)
+        positive("rho0", self.rho0)
+        positive("h_factor", self.h_factor)
+        positive("cfl", self.cfl)
+        positive("density_band", self.density_band)
+        if self.beta not in BETA_KINDS:
+            raise ConfigError(f"unknown beta {self.beta!r}; choose one of {', '.join(BETA_KINDS)}")
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError(f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}")
+        if self.shifting not in SHIFTING_FORMS:
+            raise ConfigError(f"unknown shifting {self.shifting!r}; choose one of {', '.join(SHIFTING_FORMS)}")
+        if not (math.isfinite(self.eta) and self.eta >= 0):
+            raise ConfigError(f"eta must be a non-negative number, got {self.eta!r}")
+        if not (isinstance(self.neighbour_capacity, int) and self.neighbour_capacity >= 0):
+            raise ConfigError(f"neighbour_capacity must be a non-negative integer, got {self.neighbour_capacity!r}")
+        if not (isinstance(self.neighbour_skin, (int, float)) and math.isfinite(self.neighbour_skin)
+                and 0 <= self.neighbour_skin <= MAX_SKIN):
+            raise ConfigError(f"neighbour_skin must be between 0 and {MAX_SKIN} dp, got {self.neighbour_skin!r}")
+        if not (math.isfinite(self.nu) and self.nu >= 0):
+            raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
+        return self
+
+    def as_dict(self):
+        return asdict(self)

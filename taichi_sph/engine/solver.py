@@ -1,0 +1,296 @@
+"""Riemann WCSPH solver: the particle state, the time loop, the time step and the guard.
+
+The kernels over particles are in particle_kernels.py, the per-pair physics in
+pair_physics.py, the step sequences of the three integrators (midpoint, verlet, symplectic;
+SolverConfig.integrator) in integrators.py.
+"""
+import hashlib
+import math
+import time
+
+import numpy as np
+import taichi as ti
+
+from ..platform import frontend_cache
+from . import integrators
+from ..physics.free_surface import FreeSurface
+from ..physics.shifting import Shifting
+from .config import SolverConfig
+from ..physics.kernel import SUPPORT_FACTOR
+from ..platform.loop_policy import cheap_loops_serial, pair_loops_serial
+from .neighbour_list import NeighbourList, default_capacity
+from .neighbours import CellGrid, fitting_reach
+from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
+                               STATUS_TEXT, ParticleKernels)
+from .particles import FLUID, WALL, Particles
+from .run_parameters import CONFIG_FIELDS, RunParameters
+
+class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
+    def __init__(self, cfg: SolverConfig, x, v, rho, kind):
+        self.cfg = cfg.validate()
+        frontend_cache.enable()  # Taichi's frontend memoised: most of a cached scheme's compiling
+        self.collect_beta = bool(cfg.collect_beta_stats)  # compile-time switch of the force loops
+        self._make_accumulators()
+        kind = np.asarray(kind, dtype=np.int32)
+        self.n = len(kind)
+        self.n_fluid = int(np.sum(kind == FLUID))
+        self.has_walls = bool(np.any(kind == WALL))
+        self.serial_cheap = cheap_loops_serial(self.n)  # compile-time: small runs (loop_policy.py)
+        self.serial_pairs = pair_loops_serial(self.n)
+        self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap)
+        self.key = self.compile_key(cfg, kind)
+        # the velocity and density the pair loops read: the stage states of the integrator
+        self.vel = self.particles.v_mid
+        self.dens = self.particles.rho_mid
+        self.integrator = integrators.make(cfg.integrator, self)
+        # free-surface detection: at snapshots, and every step for the shifting (None: off)
+        self.free_surface = FreeSurface(self)
+        self.shifting = cfg.shifting != "none"  # compile-time: the step's last launch shifts
+        self.shifter = Shifting(self, self.free_surface) if self.shifting else None
+        support = SUPPORT_FACTOR * cfg.h
+        self.support = support  # compile-time (pair_physics: the beta statistics' pairs)
+        self.skin = cfg.neighbour_skin * cfg.dp  # [m]; 0: lists rebuilt every step
+        if cfg.periodic_x:  # the minimum image holds a pair once while support + skin <= length/2
+            self.skin = min(self.skin, max(0.0, 0.5 * (cfg.domain_hi[0] - cfg.domain_lo[0]) - support))
+        # at most ~8 cells a particle: a long jet run's region is large and mostly empty
+        reach = fitting_reach(cfg.domain_lo, cfg.domain_hi, support + self.skin, cfg.cell_reach,
+                              max(8 * self.n, 100_000))
+        self.grid = CellGrid(self.particles.x, cfg.domain_lo, cfg.domain_hi, support,
+                             periodic_x=cfg.periodic_x, reach=reach, skin=self.skin, serial=self.serial_cheap)
+        # every pair loop runs over this list, rebuilt with the binning when the particles have
+        # moved enough (_list_needs_rebuild)
+        # MUSCL's pair tasks are heavy enough that the lists are refreshed at every stage to
+        # the candidates within the support (neighbour_list.py: measured faster on the jets)
+        self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
+                                   serial=self.serial_pairs, refreshed=cfg.muscl)
+        # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
+        self.prm = RunParameters(cfg)
+        # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
+        # neighbour grid and the particle count, compiled in anyway (run_parameters.py)
+        self.h = cfg.h
+        self.beta_kind = cfg.beta
+        self.muscl = bool(cfg.muscl)
+        self.periodic_x = bool(cfg.periodic_x)
+        self.viscous = cfg.nu > 0
+        self.status = ti.field(ti.i32, ())
+        self.status_index = ti.field(ti.i32, ())
+        self.max_speed2 = ti.field(float, ())
+        self.max_acc2 = ti.field(float, ())
+        self.max_pressure = ti.field(float, ())
+        self.max_displacement2 = ti.field(float, ())
+        # (status, max |v|^2, max |a|^2, max p, max displacement^2) of the last guarded state
+        self.reduction = ti.Vector.field(5, float, ())
+        if self.collect_beta:  # per-particle min/max/sum/count of beta over its pairs, in the forces
+            self.beta_stats = ti.Vector.field(4, float, self.n)
+            self.beta_stats_tmp = ti.Vector.field(4, float, self.n)  # for the permutation
+            # 1: the next step's force loops record beta (a float: an i32 0-d field read back garbage on
+            # Vulkan f64 with MUSCL, Taichi 1.7.4)
+            self.recording_beta = ti.field(float, ())
+        self._start_run(x, v, rho, kind)
+
+    def _start_run(self, x, v, rho, kind):
+        """The initial state and the host's record of a run at t = 0 (initialize() comes next)."""
+        self.particles.load(x, v, rho, kind)
+        self.pairs.reset_run_statistics()
+        self.list_builds = 0
+        self._recording = None  # the host's copy of recording_beta[None] (None: to be written)
+        self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0
+        self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
+        self.peak_time = 0.0
+        self.time = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.dt_first = None
+        # binning: drift + bin + sort + permute + EOS + the lists' build (or refresh), the very
+        # launch an untimed step makes; verlet: momentum = forces + kick, continuity = density rates + closing
+        # half steps; midpoint, symplectic: rates = fused loop + update (symplectic: two a step)
+        self.phase_seconds = {"binning": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
+                              "continuity": 0.0, "rates": 0.0, "guard": 0.0}
+        self.timed = False  # when True, phases are synchronised and timed (benchmarks)
+
+    # ================================================================ another run, same kernels
+    @staticmethod
+    def compile_key(cfg, kind):
+        """What a solver's fields and compiled kernels depend on: the config less its run-time
+        values (run_parameters.CONFIG_FIELDS, but whether there is viscosity at all), and the
+        particle kinds (their count, their order, walls or none). Runs of one key can share a
+        solver (restart; warm.py keeps the last one it built and compares keys)."""
+        d = cfg.as_dict()
+        for name in CONFIG_FIELDS:
+            d.pop(name)
+        d["viscous"] = cfg.nu > 0
+        kind = np.ascontiguousarray(kind, dtype=np.int32)
+        return repr(sorted(d.items())), hashlib.sha1(kind.tobytes()).hexdigest()
+
+    def restart(self, cfg: SolverConfig, x, v, rho, kind):
+        """This solver ready for another run of its compile key, with no kernel compiled: the new
+        numbers, the new initial state and time 0; initialize() next, as after construction.
+        Bitwise the run a new solver would do (tests/test_warm_runs.py)."""
+        if self.compile_key(cfg, kind) != self.key:
+            raise ValueError("restart needs a run of the same scheme, geometry and particle kinds "
+                             "(Solver.compile_key)")
+        self.cfg = cfg.validate()
+        self.prm.fill(cfg)
+        self._start_run(x, v, rho, kind)
+
+    # ================================================================ driver
+    def _phase(self, name, fn):
+        if self.timed:
+            ti.sync()
+            t0 = time.perf_counter()
+            fn()
+            ti.sync()
+            self.phase_seconds[name] += time.perf_counter() - t0
+        else:
+            fn()
+
+    def _start_stage(self, half_dt, with_list):
+        """The integrator's first stage: its predicted states (none when half_dt = 0), the
+        EOS, the binning and the lists (tests use it to bin at the current state)."""
+        self.integrator.start(half_dt, True, with_list)
+        self.list_builds += 1
+
+    # ---------------------------------------------------------------- neighbour lists
+    def _list_needs_rebuild(self, dt):
+        """Whether the step's pair loops could see a pair the lists lack: each particle is, at
+        the step's stages, at most |x^n - x_built| + dt/2 |v^n| from where the lists were built
+        (x^h = x^n + dt/2 v^n for all three integrators); the lists hold every pair while that
+        stays under skin/2 (both particles of a pair may move towards each other)."""
+        if self.list_builds == 0 or self.skin == 0.0:
+            return True
+        reach = math.sqrt(max(self._displacement2, 0.0)) + 0.5 * dt * math.sqrt(max(self._v_max2, 0.0))
+        return reach > 0.499 * self.skin  # a margin for the round-off of the positions
+
+    def _half_step_needs_rebuild(self, dt, rebuilt_at_start):
+        """Symplectic corrector: lists built at x^n hold the pairs of x^h = x^n + dt/2 v^n while
+        dt/2 max|v| < skin/2; lists built earlier were vouched for by _list_needs_rebuild."""
+        if self.skin == 0.0:
+            return True
+        return rebuilt_at_start and 0.5 * dt * math.sqrt(max(self._v_max2, 0.0)) > 0.499 * self.skin
+
+    def ensure_lists_current(self):
+        """Lists that hold every pair at the current positions, for a loop that reads them there
+        (free surface, diagnostics at a snapshot): rebuilt (binning and permutation included)
+        if a particle has moved more than skin/2 since their build, else refreshed if they are
+        refreshed lists. With no skin the lists of the step's stage serve as before (they miss
+        only what the step's second half-drift moved across the support)."""
+        if self.skin > 0.0 and self.list_builds > 0:
+            rebuild = self._displacement2 > (0.499 * self.skin) ** 2
+            if rebuild or self.pairs.refreshed:
+                # the step's own first stage with no drift (the kernels are compiled already): it
+                # sets the stage states to the state and p to its EOS, as a step's end leaves them
+                self._phase("binning", lambda: self.integrator.start(0.0, rebuild, rebuild))
+            if rebuild:
+                self.list_builds += 1
+                self._displacement2 = 0.0
+
+    # ---------------------------------------------------------------- steps
+    def _advance_one(self, dt, rebuild=None, record_beta=True):
+        # (with shifting on, the step's own last launch shifts the particles: integrators.py)
+        self._record_beta_next(record_beta)
+        self.integrator.advance_one(dt, self._list_needs_rebuild(dt) if rebuild is None else rebuild)
+        self._read_reductions()
+
+    def _record_beta_next(self, record):
+        """Whether the next step's force loops record the beta statistics (collect_beta): they
+        cost 3x a first-order rates loop (pair_physics._record_beta), and only the last step's
+        are read (beta_statistics), so advance() records the last step of each call alone."""
+        if self.collect_beta and record != self._recording:
+            self.recording_beta[None] = 1.0 if record else 0.0
+            self._recording = record
+
+    def _read_reductions(self):
+        """The guard's status and the reductions of the last guarded state: one field read."""
+        r = self.reduction[None]
+        self._status, self._v_max2, self._a_max2 = int(r[0]), float(r[1]), float(r[2])
+        self._p_max, self._displacement2 = float(r[3]), float(r[4])
+
+    def initialize(self):
+        """Binning, pressure and rates at t = 0 (a zero-length step), so that the first
+        predicted states are consistent; compiles every kernel outside the timed loop. The
+        lists are built anew: the state may have been loaded since the last step."""
+        self._advance_one(0.0, rebuild=True)
+        if self.skin > 0.0:  # the stage without a rebuild compiled now too
+            self._advance_one(0.0, rebuild=False)
+        # the zero-length step's last loop has guarded this very state: no separate guard
+        # kernel to compile (check() remains for states loaded or set from outside)
+        return self._verdict()
+
+    def check(self):
+        """Runs the guard on the current state; returns (code, message or None)."""
+        t0 = time.perf_counter()
+        self._check()
+        self._read_reductions()
+        self.phase_seconds["guard"] += time.perf_counter() - t0
+        return self._verdict()
+
+    def _verdict(self):
+        """(code, message or None) of the last guarded state; tracks the pressure peak."""
+        code = self._status
+        if code == OK:
+            if self._p_max > self.peak_pressure:
+                self.peak_pressure, self.peak_time = self._p_max, self.time
+            return OK, None
+        i = self.status_index[None]
+        if i < 0:
+            return code, STATUS_TEXT[code]
+        x, y = self.particles.x[i]
+        return code, f"{STATUS_TEXT[code]}: particle {self.particles.pid[i]} at ({x:.4g}, {y:.4g}) m, " \
+                     f"density {self.particles.rho[i]:.6g} kg/m^3"
+
+
+    def time_step(self):
+        """dt from the acoustic CFL, the viscous limit and the force limit (docs/scheme.md §8)."""
+        cfg = self.cfg
+        v_max = math.sqrt(max(self._v_max2, 0.0))
+        a_max = math.sqrt(max(self._a_max2, 0.0))
+        dt = cfg.cfl * cfg.h / (cfg.c0 + v_max)
+        if self.viscous:
+            dt = min(dt, 0.125 * cfg.h * cfg.h / cfg.nu)
+        if a_max > 0:
+            dt = min(dt, 0.25 * math.sqrt(cfg.h / a_max))
+        return dt
+
+    def step(self, dt, record_beta=True):
+        """One step of dt; record_beta False: its force loops leave the beta statistics as they are."""
+        self._advance_one(dt, record_beta=record_beta)
+        self.time += dt
+        self.steps += 1
+        self.dt = dt
+
+    def advance(self, t_target, on_step=None):
+        """Steps until t_target (the last step is shortened to land on it). Returns
+        (code, message); stops at the first guard trip: every step guards the state it
+        writes (particle_kernels.py), so a run stops at the very step that trips it."""
+        code, msg = self._verdict()
+        tol = 1e-12 * max(1.0, t_target)
+        while code == OK and self.time < t_target - tol:
+            dt = self.time_step()
+            if self.dt_first is None:
+                self.dt_first = dt
+            elif dt < 1e-4 * self.dt_first:
+                return DT_COLLAPSE, f"{STATUS_TEXT[DT_COLLAPSE]} (dt = {dt:.3e} s)"
+            last = self.time + dt >= t_target - tol  # the loop's last step: it records the beta statistics
+            self.step(min(dt, t_target - self.time), record_beta=last)
+            if on_step is not None:
+                on_step(self)
+            code, msg = self._verdict()
+        if code == OK:
+            self.ensure_lists_current()  # what is read next (snapshots) is at these positions
+        return code, msg
+
+    def beta_statistics(self):
+        """Per-particle (min, max, mean, count) of beta over the particle's pairs, as the last
+        recorded force evaluation used them (its stage states and neighbour list: the midpoint's
+        mid-step loop, verlet's momentum loop, the symplectic corrector): that of the last step
+        of the last advance(), of the last step(dt) or of initialize(); an advance() stopped by
+        the guard has not recorded its last steps, and an on_step callback sees those of the
+        advance() before. The recording loop rounds its sums otherwise than the plain one (last
+        bit), so such a run's trajectory depends at round-off on where advance() stops (the
+        snapshots), bitwise repeatable for given snapshots. Only when the run asked for it
+        (collect_beta_stats: a compile-time switch, no field and no code otherwise)."""
+        if not self.collect_beta:
+            raise RuntimeError("beta statistics were not requested (collect_beta_stats=False)")
+        s = self.beta_stats.to_numpy()
+        count = np.maximum(s[:, 3], 1)
+        return {"min": s[:, 0], "max": s[:, 1], "mean": s[:, 2] / count, "count": s[:, 3]}

@@ -1,0 +1,89 @@
+"""Riemann interface state of a particle pair and the three beta velocities.
+
+Sign convention (docs/scheme.md §1): particle i is the left state, neighbour j the right state,
+e_ij = (r_j - r_i)/|r_j - r_i| points from i to j, U_l = v_i.e_ij, U_r = v_j.e_ij.
+U_l > U_r means the pair approaches (compression).
+
+The beta velocity scales the dissipative part of P* (paper eq. 2):
+  c0    : beta = c0                          (plain approximate Riemann solver)
+  zhang : beta = min(eta max(U_l - U_r, 0), c0)            (paper eq. 5)
+  new   : beta = c0 min(1, Ma^2) if U_l < U_r else 0        (paper eq. 6)
+`new` is kept exactly as the paper writes it: under this convention it acts on
+*separating* pairs, while `zhang` acts on approaching ones.
+"""
+import taichi as ti
+
+BETA_KINDS = ("c0", "zhang", "new")
+
+
+@ti.func
+def beta_c0(u_l, u_r, c0):
+    """beta = c0: the standard approximate Riemann solver."""
+    return c0
+
+
+@ti.func
+def beta_zhang(u_l, u_r, c0, eta):
+    """Paper eq. (5): beta = min(eta * max(U_l - U_r, 0), c0)."""
+    return ti.min(eta * ti.max(u_l - u_r, 0.0), c0)
+
+
+@ti.func
+def beta_new(u_l, u_r, c0, inv_c0_sq):
+    """Paper eq. (6): beta = c0 min(1, Ma^2) when U_l < U_r, else 0,
+    with Ma^2 = min(U_l^2, U_r^2) / c0^2; inv_c0_sq = 1/c0^2 (a run parameter: a product in
+    the pair loop, where the compiler would keep a division by c0^2). Branch-free, so that c0
+    and 1/c0^2 are read on every pair: read in a branch, the vectorised pair loop gathered them
+    from memory on every pass (rates 6-11 % slower, jets 3.4k, f64)."""
+    mach2 = ti.min(u_l * u_l, u_r * u_r) * inv_c0_sq
+    return ti.select(u_l < u_r, c0 * ti.min(1.0, mach2), 0.0)
+
+
+@ti.func
+def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq):
+    """The run's beta formulation, chosen at compile time (kind: 'c0', 'zhang' or 'new'), so that
+    the pair loop forms only the run's beta (inv_c0_sq = 1/c0^2, for new). Forming the three and
+    selecting one at run time made the first-order pair loop 9-13 % slower (jets 53k, f64,
+    tools/bench/ab_steps.py) for a kernel shared by a study's three betas."""
+    beta = 0.0
+    if ti.static(kind == "c0"):
+        beta = beta_c0(u_l, u_r, c0)
+    elif ti.static(kind == "zhang"):
+        beta = beta_zhang(u_l, u_r, c0, eta)
+    else:
+        beta = beta_new(u_l, u_r, c0, inv_c0_sq)
+    return beta
+
+
+@ti.func
+def interface_velocity(rho_l, rho_r, u_l, u_r, p_l, p_r, c0):
+    """Paper eq. (1): U* = (rho_l U_l + rho_r U_r)/(rho_l + rho_r) + (P_l - P_r)/(c0 (rho_l + rho_r))."""
+    inv_sum = 1.0 / (rho_l + rho_r)  # one reciprocal, shared by the compiler across eqs 1, 2
+    return (rho_l * u_l + rho_r * u_r + (p_l - p_r) / c0) * inv_sum
+
+
+@ti.func
+def interface_pressure(rho_l, rho_r, u_l, u_r, p_l, p_r, beta):
+    """Paper eq. (2): P* = (rho_l P_r + rho_r P_l)/(rho_l + rho_r) + beta rho_l rho_r (U_l - U_r)/(rho_l + rho_r)."""
+    inv_sum = 1.0 / (rho_l + rho_r)
+    return (rho_l * p_r + rho_r * p_l + beta * rho_l * rho_r * (u_l - u_r)) * inv_sum
+
+
+@ti.func
+def interface_vector_velocity(rho_l, rho_r, v_l, v_r, u_star, e_ij):
+    """V* = U* e_ij + (v_bar - U_bar e_ij): the normal part from the Riemann problem,
+    the tangential part the density-weighted average (text after paper eq. 4)."""
+    inv_sum = 1.0 / (rho_l + rho_r)
+    v_bar = (rho_l * v_l + rho_r * v_r) * inv_sum
+    u_bar = v_bar.dot(e_ij)
+    return u_star * e_ij + (v_bar - u_bar * e_ij)
+
+
+@ti.func
+def interface_vector_velocity_direct(rho_l, rho_r, v_l, v_r, p_l, p_r, inv_c0, e_ij):
+    """The same V* without forming U*: eq. (1) is U* = U_bar + (P_l - P_r)/(c0 (rho_l + rho_r))
+    with U_bar = v_bar.e_ij, so V* = v_bar + (P_l - P_r)/(c0 (rho_l + rho_r)) e_ij. inv_c0 = 1/c0
+    (a run parameter: a product in the pair loop, where the compiler would keep a division)."""
+    inv_sum = 1.0 / (rho_l + rho_r)
+    v_bar = (rho_l * v_l + rho_r * v_r) * inv_sum
+    return v_bar + ((p_l - p_r) * inv_c0 * inv_sum) * e_ij

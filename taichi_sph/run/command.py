@@ -1,0 +1,75 @@
+"""`taichi-sph`: one command for the scenes, the study, the report and the benchmarks, from any
+folder once the package is installed (`pip install .`). Each subcommand runs the script of the
+same name exactly as `python scenes/<scene>.py` or `python tools/<tool>.py` would, with the rest
+of the command line; `taichi-sph <subcommand> --help` lists its options.
+
+    taichi-sph jets --dp 0.01 --t-end 0.03 --muscl          # scenes/jet_impact.py
+    taichi-sph poiseuille --dp 0.02 --beta zhang --eta 1     # scenes/poiseuille.py
+    taichi-sph study --matrix quick --out runs/study         # tools/studies/study.py
+    taichi-sph report --out runs/report                      # tools/studies/report.py
+    taichi-sph bench --quick                                 # tools/bench/bench.py
+    taichi-sph compare 650365c                               # tools/bench/compare_commit.py (in a git checkout)
+"""
+import os
+import runpy
+import sys
+
+from ..platform import paths
+
+# subcommand: (script, what it does)
+SCENES = {
+    "jets": ("jet_impact", "two water jets colliding (the paper's impact case)"),
+    "poiseuille": ("poiseuille", "Poiseuille flow at Re = 1000 between two walls"),
+}
+TOOLS = {
+    "study": ("studies/study", "a matrix of runs, resumable, in parallel workers"),
+    "report": ("studies/report", "the study, its figures and tables in one report"),
+    "bench": ("bench/bench", "speed of the kernels and of the scene runs"),
+    "compare": ("bench/compare_commit", "scene runs against an earlier commit (a git checkout)"),
+    "ab": ("bench/ab_steps", "two solvers stepped side by side in one process"),
+}
+ALIASES = {"jet_impact": "jets"}
+
+
+def usage():
+    width = max(map(len, [*SCENES, *TOOLS]))
+    lines = ["taichi-sph: the scenes, the study, the report and the benchmarks of taichi_sph", "",
+             "usage: taichi-sph <subcommand> [options]", "", "scenes:"]
+    lines += [f"  {k:{width}}  {what}" for k, (_, what) in SCENES.items()]
+    lines += ["", "studies and tools:"]
+    lines += [f"  {k:{width}}  {what}" for k, (_, what) in TOOLS.items()]
+    lines += ["", "taichi-sph <subcommand> --help: its options"]
+    return "\n".join(lines)
+
+
+def script_of(name):
+    """The path of the script a subcommand runs (KeyError: no such subcommand)."""
+    name = ALIASES.get(name, name)
+    if name in SCENES:
+        return paths.scene_script(SCENES[name][0])
+    return os.path.join(paths.tools_dir(), f"{TOOLS[name][0]}.py")
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0
+    try:
+        script = script_of(argv[0])
+    except KeyError:
+        print(f"taichi-sph: error: unknown subcommand {argv[0]!r}; choose one of "
+              f"{', '.join([*SCENES, *TOOLS])}", file=sys.stderr)
+        return 2
+    # as `python script ...`: its folder first on the path, its name and arguments in argv
+    sys.path.insert(0, os.path.dirname(script))
+    sys.argv = [script, *argv[1:]]
+    try:
+        runpy.run_path(script, run_name="__main__")
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
