@@ -15,8 +15,8 @@ from taichi_sph.engine.config import ConfigError  # noqa: E402
 
 
 def test_overrides_cast_each_field_to_its_type():
-    assert ab_steps.overrides(["neighbour_skin=0", "integrator=verlet", "cell_reach=2"]) == {
-        "neighbour_skin": 0.0, "integrator": "verlet", "cell_reach": 2}
+    assert ab_steps.overrides(["neighbour_skin=0", "integrator=midpoint-split", "cell_reach=2"]) == {
+        "neighbour_skin": 0.0, "integrator": "midpoint-split", "cell_reach": 2}
     assert ab_steps.overrides([]) == {}
 
 

@@ -37,7 +37,7 @@ def _compressed_patch(integrator, muscl, alpha=2.0, ratio=1.1, nb=20, dp=0.01):
     return solver, d, interior
 
 
-@pytest.mark.parametrize("integrator", ["midpoint", "verlet"])
+@pytest.mark.parametrize("integrator", ["midpoint", "midpoint-split"])
 @pytest.mark.parametrize("muscl", [False, True], ids=["first_order", "muscl"])
 def test_uniform_compression_density_rate(integrator, muscl):
     """div v = -2 alpha, so eq. (3) must give drho/dt = 2 alpha rho (with rho = 1.1 rho0, not

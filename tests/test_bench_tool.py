@@ -48,8 +48,8 @@ def test_key_without_skin_is_the_old_key():
 
 def test_key_with_skin():
     assert bench.key(config(skin=0.0)) == "jets/package/0.005/f64/fo/skin-0"
-    assert bench.key(config(skin=0.3, shifting="delta-plus", integrator="verlet")) == \
-        "jets/package/0.005/f64/fo/verlet/shift-delta-plus/skin-0.3"
+    assert bench.key(config(skin=0.3, shifting="delta-plus", integrator="midpoint-split")) == \
+        "jets/package/0.005/f64/fo/midpoint-split/shift-delta-plus/skin-0.3"
     assert bench.group_key(config(skin=0.3)) == "jets/package/f64/fo/skin-0.3"
     assert bench.group_key(config(dp=0.0115)) == "jets/package/f64/fo"
 

@@ -45,7 +45,7 @@ PAIRS = [
     ("new", (0.5, 3.0), (2.0, -1.0), 0.025),                         # tangential velocity plays no part
 ]
 # verlet records in its momentum loop, symplectic in its corrector's rates loop
-CASES = [p + ("midpoint",) for p in PAIRS] + [PAIRS[i] + (integ,) for i in (0, 2) for integ in ("verlet", "symplectic")]
+CASES = [p + ("midpoint",) for p in PAIRS] + [PAIRS[i] + (integ,) for i in (0, 2) for integ in ("midpoint-split", "symplectic")]
 
 
 @pytest.mark.parametrize("beta, v0, v1, expected, integrator", CASES)
@@ -112,7 +112,7 @@ def test_statistics_count_the_pairs_within_the_support_only(muscl):
         np.testing.assert_array_equal(s.beta_statistics()["count"], [expected, expected])
 
 
-@pytest.mark.parametrize("integrator", ["midpoint", "verlet", "symplectic"])
+@pytest.mark.parametrize("integrator", ["midpoint", "midpoint-split", "symplectic"])
 def test_advance_records_its_last_step_alone(integrator):
     """advance() records the statistics on its last step only (recording costs 3x a first-order
     rates loop): the state and the statistics at its end are those of a solver that records

@@ -98,3 +98,19 @@ def test_help_lists_common_flags():
     for flag in ("--dp", "--t-end", "--beta", "--eta", "--muscl", "--c0", "--precision", "--arch",
                  "--cfl", "--out", "--snapshot-every", "--quiet"):
         assert flag in proc.stdout
+
+
+def test_the_former_integrator_name_is_still_taken_with_a_note(tmp_path):
+    """'verlet' was the midpoint scheme in two loops, not DualSPHysics' Verlet: it runs as
+    midpoint-split, says so in one line, and the summary records the name it has now."""
+    import json
+    from conftest import run_script
+    from taichi_sph.engine.config import SolverConfig
+    assert SolverConfig(dp=0.1, c0=10.0, domain_lo=(0, 0), domain_hi=(1, 1), integrator="verlet").validate() \
+        .integrator == "midpoint-split"
+    proc = run_script("scenes/poiseuille.py", "--dp", "0.04", "--t-end", "0.005", "--integrator", "verlet",
+                      "--no-pictures", "--quiet", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert [l for l in proc.stderr.splitlines() if l.strip()] == [
+        "note: --integrator verlet is called midpoint-split now (it is not DualSPHysics' Verlet scheme)"]
+    assert json.loads((tmp_path / "summary.json").read_text())["integrator"] == "midpoint-split"

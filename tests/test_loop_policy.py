@@ -35,7 +35,7 @@ def _run(monkeypatch, serial, integrator, scene):
     return s.steps, s.list_builds, d
 
 
-@pytest.mark.parametrize("integrator,scene", [("midpoint", "jets"), ("verlet", "poiseuille"),
+@pytest.mark.parametrize("integrator,scene", [("midpoint", "jets"), ("midpoint-split", "poiseuille"),
                                               ("symplectic", "jets")])
 def test_serial_loops_give_the_parallel_results(monkeypatch, integrator, scene):
     a = _run(monkeypatch, True, integrator, scene)

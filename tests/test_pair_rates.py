@@ -134,7 +134,7 @@ def solver_rates(x, v, rho, beta, eta, muscl, integrator="midpoint"):
 
 CASES = [(beta, eta, muscl, "midpoint") for beta in ("c0", "zhang", "new") for eta in (0.5, 3.0)
          for muscl in (False, True)]
-CASES += [("zhang", 3.0, True, "verlet"), ("zhang", 3.0, True, "symplectic")]  # verlet: its own loops
+CASES += [("zhang", 3.0, True, "midpoint-split"), ("zhang", 3.0, True, "symplectic")]  # verlet: its own loops
 
 
 @pytest.mark.parametrize("beta, eta, muscl, integrator", CASES)

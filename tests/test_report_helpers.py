@@ -183,7 +183,7 @@ def fake_study(tmp_path_factory):
     rows.append(_stab_row(root, "mach", "zhang", False, "degraded", 0.2, 0.8, eta=1.0))
     rows.append(_stab_row(root, "mach", "zhang", True, "degraded", 0.3, 0.82, eta=1.0))
     rows.append(_stab_row(root, "mach", "new", False, "clean", 0.01, 0.85))
-    rows.append(_stab_row(root, "mach", "new", False, "failed", None, None, integrator="verlet"))
+    rows.append(_stab_row(root, "mach", "new", False, "failed", None, None, integrator="midpoint-split"))
     rows.append(_stab_row(root, "paper", "c0", False, "clean", 0.0, 0.4, speed=1.0))
     rows.append(_stab_row(root, "paper", "new", False, "degraded", 0.1, 0.8, speed=1.0))
     out = str(tmp_path / "report")
@@ -260,7 +260,7 @@ def test_csv_of_montage_and_stability(fake_study):
         stab = {(d["case"], d["configuration"]): d for d in csv.DictReader(f)}
     assert stab[("mach", "zhang η=0.1 FO midpoint")]["verdict"] == "unstable"
     assert float(stab[("mach", "zhang η=0.1 FO midpoint")]["time_reached"]) == pytest.approx(0.011)
-    assert stab[("mach", "new FO verlet")]["verdict"] == "failed"
+    assert stab[("mach", "new FO midpoint-split")]["verdict"] == "failed"
     assert float(stab[("mach", "zhang η=1 FO midpoint")]["clumped_fraction"]) == pytest.approx(0.2)
     assert stab[("paper", "c0 FO midpoint")]["verdict"] == "clean"
     with open(os.path.join(out, "dissipation_disorder.csv")) as f:

@@ -302,7 +302,7 @@ def test_a_step_shifts_as_the_shift_alone_would():
     x0 = block(14, 10)
     x = x0 + rng.uniform(-0.25, 0.25, x0.shape) * DP
     v = np.array([1.5, -0.5])
-    for integrator in ("midpoint", "verlet", "symplectic"):
+    for integrator in ("midpoint", "midpoint-split", "symplectic"):
         from taichi_sph.engine.solver import Solver
         n = len(x)
         cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.3, -0.3), domain_hi=(0.6, 0.6),

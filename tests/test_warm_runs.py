@@ -102,7 +102,7 @@ def test_compile_key_leaves_out_exactly_the_run_time_values():
             dict(body_force=(0.5, -9.81)), dict(wall_velocity=(1.0, 0.0))]
     for kw in same:
         assert Solver.compile_key(_cfg(**kw), kind) == key, kw
-    other = [dict(dp=0.05), dict(beta="new"), dict(muscl=True), dict(nu=0.0), dict(integrator="verlet"),
+    other = [dict(dp=0.05), dict(beta="new"), dict(muscl=True), dict(nu=0.0), dict(integrator="midpoint-split"),
              dict(shifting="delta-plus"), dict(collect_beta_stats=True), dict(periodic_x=True), dict(h_factor=1.5),
              dict(domain_hi=(2.0, 2.5)), dict(neighbour_skin=0.3)]
     for kw in other:

@@ -5,7 +5,10 @@ from dataclasses import asdict, dataclass, field
 from ..physics.riemann import BETA_KINDS
 
 
-INTEGRATORS = ("midpoint", "verlet", "symplectic")  # integrators.py
+INTEGRATORS = ("midpoint", "midpoint-split", "symplectic")  # integrators.py
+# former names, still accepted: "verlet" was the midpoint scheme with momentum and continuity in two
+# loops, not the Verlet scheme DualSPHysics users know by that name
+INTEGRATOR_ALIASES = {"verlet": "midpoint-split"}
 SHIFTING_FORMS = ("none", "delta-plus")  # shifting.py
 MAX_SKIN = 2.0  # [dp] a wider skin only lengthens the lists
 
@@ -30,7 +33,7 @@ class SolverConfig:
     wall_velocity: tuple = (0.0, 0.0)
     periodic_x: bool = False
     cfl: float = 0.25              # acoustic CFL number on h / (c0 + max|v|)
-    integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | verlet (two) | symplectic
+    integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | midpoint-split (two) | symplectic
     cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench/bench.py)
     neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi ((support + skin)/dp)^2, rounded up to 8
     neighbour_skin: float = 0.5    # [dp] the lists' margin (Verlet lists, tools/bench/bench.py); 0: rebuilt every step
@@ -59,6 +62,7 @@ class SolverConfig:
         positive("density_band", self.density_band)
         if self.beta not in BETA_KINDS:
             raise ConfigError(f"unknown beta {self.beta!r}; choose one of {', '.join(BETA_KINDS)}")
+        self.integrator = INTEGRATOR_ALIASES.get(self.integrator, self.integrator)
         if self.integrator not in INTEGRATORS:
             raise ConfigError(f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}")
         if self.shifting not in SHIFTING_FORMS:

@@ -12,7 +12,7 @@ at the midpoint, by one fused pair loop (continuity and momentum from one Rieman
     a, drho/dt from (x^h, v^h, rho^h)                                   (eqs. 3, 4)
     v^{n+1} = v^n + dt a,  rho^{n+1} = rho^n + dt drho/dt,  x^{n+1} = x^h + dt/2 v^{n+1}
 
-verlet: the same position Verlet with momentum and continuity in two pair loops, the density
+midpoint-split (formerly 'verlet'): the same position Verlet with momentum and continuity in two pair loops, the density
 a midpoint rule on the corrected half-step velocity:
     x^h, v^h, rho^h as midpoint; bin; p; wall states; [MUSCL gradients]
     v^{n+1} = v^n + dt a(x^h, v^h, rho^h);  v^h <- (v^n + v^{n+1})/2
@@ -127,7 +127,7 @@ class Midpoint(Integrator):  # data-oriented by inheritance: one attribute hook,
 
 
 class Verlet(Midpoint):  # data-oriented by inheritance: one attribute hook, not one a class
-    name = "verlet"
+    name = "midpoint-split"
     rate_evaluations = 1  # as two half loops: momentum, then continuity
 
     @ti.kernel

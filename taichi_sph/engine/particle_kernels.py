@@ -206,7 +206,7 @@ class ParticleKernels(PairPhysics):
 
     @ti.func
     def _momentum_loop(self):
-        """a of every fluid particle (eq. 4) at the stage states, alone (verlet)."""
+        """a of every fluid particle (eq. 4) at the stage states, alone (midpoint-split)."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
@@ -225,7 +225,7 @@ class ParticleKernels(PairPhysics):
 
     @ti.func
     def _continuity_loop(self):
-        """drho/dt of every particle (eq. 3) at the stage states, alone (verlet); 0 for walls."""
+        """drho/dt of every particle (eq. 3) at the stage states, alone (midpoint-split); 0 for walls."""
         P = self.particles
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):

@@ -1,7 +1,7 @@
 """Riemann WCSPH solver: the particle state, the time loop, the time step and the guard.
 
 The kernels over particles are in particle_kernels.py, the per-pair physics in
-pair_physics.py, the step sequences of the three integrators (midpoint, verlet, symplectic;
+pair_physics.py, the step sequences of the three integrators (midpoint, midpoint-split, symplectic;
 SolverConfig.integrator) in integrators.py.
 """
 import hashlib
@@ -102,7 +102,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.dt = 0.0
         self.dt_first = None
         # binning: drift + bin + sort + permute + EOS + the lists' build (or refresh), the very
-        # launch an untimed step makes; verlet: momentum = forces + kick, continuity = density rates + closing
+        # launch an untimed step makes; midpoint-split: momentum = forces + kick, continuity = density rates + closing
         # half steps; midpoint, symplectic: rates = fused loop + update (symplectic: two a step)
         self.phase_seconds = {"binning": 0.0, "walls": 0.0, "gradients": 0.0, "momentum": 0.0,
                               "continuity": 0.0, "rates": 0.0, "guard": 0.0}
@@ -282,7 +282,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
     def beta_statistics(self):
         """Per-particle (min, max, mean, count) of beta over the particle's pairs, as the last
         recorded force evaluation used them (its stage states and neighbour list: the midpoint's
-        mid-step loop, verlet's momentum loop, the symplectic corrector): that of the last step
+        mid-step loop, midpoint-split's momentum loop, the symplectic corrector): that of the last step
         of the last advance(), of the last step(dt) or of initialize(); an advance() stopped by
         the guard has not recorded its last steps, and an on_step callback sees those of the
         advance() before. The recording loop rounds its sums otherwise than the plain one (last

@@ -6,7 +6,7 @@ import os
 import sys
 
 from ..platform.backend import ARCHS, PRECISIONS
-from ..engine.config import INTEGRATORS, SHIFTING_FORMS, ConfigError
+from ..engine.config import INTEGRATOR_ALIASES, INTEGRATORS, SHIFTING_FORMS, ConfigError
 from .helptext import HelpFormatter
 from ..physics.riemann import BETA_KINDS
 
@@ -30,6 +30,15 @@ MAX_CFL = 2.0           # above 2 a sound wave crosses the whole kernel support 
 MAX_SNAPSHOTS = 10_000  # a run writes t_end/snapshot_every snapshots
 MAX_THREADS = 1024
 MAX_STEPS = 100_000_000  # t_end over the acoustic time step: beyond, a run would never end
+
+
+def _integrator(text):
+    """An integrator's name; a former name is taken with one line saying its name now."""
+    if text in INTEGRATOR_ALIASES:
+        print(f"note: --integrator {text} is called {INTEGRATOR_ALIASES[text]} now (it is not DualSPHysics' "
+              f"Verlet scheme)", file=sys.stderr)
+        return INTEGRATOR_ALIASES[text]
+    return text
 
 
 def _number(text):
@@ -61,9 +70,10 @@ def common_parser(prog, description, defaults):
                    help="Taichi backend; gpu = the first of cuda, vulkan that works here; a missing GPU "
                         "backend falls back to cpu with one warning line")
     p.add_argument("--cfl", type=_number, default=0.25, help="acoustic CFL number on h/(c0 + max|v|)")
-    p.add_argument("--integrator", choices=INTEGRATORS, default="midpoint",
-                   help="midpoint: one fused pair loop a step; verlet: momentum and continuity loops; "
-                        "symplectic: DualSPHysics' predictor-corrector, two fused loops a step")
+    p.add_argument("--integrator", type=_integrator, choices=INTEGRATORS, default="midpoint",
+                   help="midpoint: one fused pair loop a step; midpoint-split: the same step, momentum and "
+                        "continuity in two loops (formerly 'verlet', still accepted); symplectic: DualSPHysics' "
+                        "predictor-corrector, two fused loops a step")
     p.add_argument("--shifting", choices=SHIFTING_FORMS, default="none",
                    help="particle shifting after each step: delta-plus = the shifting law of delta+-SPH (Sun et al. "
                         "2017) with a free-surface correction; none keeps the paper's scheme")

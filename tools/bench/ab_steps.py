@@ -9,7 +9,7 @@ A/B cancels what the flow and the other tenants do to both; the min and the medi
 solver's ms a step are printed too. A and B differ in SolverConfig fields given as KEY=VALUE:
 
     python tools/bench/ab_steps.py --scene jets --dp 0.005 --threads 2 --a neighbour_skin=0   # lists rebuilt every step
-    python tools/bench/ab_steps.py --scene jets --dp 0.01 --muscl --a integrator=verlet --b integrator=midpoint
+    python tools/bench/ab_steps.py --scene jets --dp 0.01 --muscl --a integrator=midpoint-split --b integrator=midpoint
 
 With --a-rev REV, solver A is an earlier commit's own code (its taichi_sph, checked out once under
 runs/compare/ by tools/bench/compare_commit.py and imported under another package name), on the same
@@ -48,7 +48,7 @@ from taichi_sph.engine.config import ConfigError, SolverConfig  # noqa: E402
 # fields that change the cost of a step, not its length (cfl would: steps of another dt are no
 # comparison); SolverConfig.validate checks the rest
 SETTABLE = {"neighbour_skin": float, "neighbour_capacity": int, "cell_reach": int, "integrator": str,
-            "eta": float, "beta": str}
+            "eta": float, "beta": str, "shifting": str}
 AT_LEAST = {"neighbour_capacity": 0, "cell_reach": 1}
 
 

@@ -8,7 +8,7 @@ same jets side by side and prints the speed-up (package / baseline particle-step
     python tools/bench/bench.py --small --recompile              # ~3k/~10k jets, Poiseuille 330/1160, f64
     python tools/bench/bench.py --baseline --json runs/bench/full.json
     python tools/bench/bench.py --quick --compare runs/bench/old.json
-    python tools/bench/bench.py --scenes jets --sizes 0.01 --precision f64 --integrator midpoint verlet symplectic
+    python tools/bench/bench.py --scenes jets --sizes 0.01 --precision f64 --integrator midpoint midpoint-split symplectic
 
 Every measurement is a FRESH process (`bench.py --worker '<json>'`, one ti.init each); a
 repeat is another such process, run after every other configuration has had its turn, and
@@ -439,7 +439,7 @@ def print_table(m, results, fixed=None):
             tot = sum(ps.values()) or 1.0
             ph = " ".join(f"{SHORT.get(p, p)} {100 * t / tot:.0f}" for p, t in ps.items() if t > 0)
             ph += f"; snapshot {res['output_seconds_per_snapshot']:.3g} s"
-        solver = res["solver"] if res["solver"] == "baseline" else {"verlet": "verlet", "symplectic": "symplec."}.get(
+        solver = res["solver"] if res["solver"] == "baseline" else {"midpoint-split": "mid-split", "symplectic": "symplec."}.get(
             res.get("integrator"), res["solver"])
         if res.get("shifting", "none") != "none":
             solver = f"{solver}+shift"
@@ -523,7 +523,7 @@ def main(argv=None):
     ap.add_argument("--arch", default="cpu", choices=("cpu", "cuda", "vulkan", "gpu"), help="Taichi backend")
     ap.add_argument("--threads", type=int, help="cpu_max_num_threads (default: Taichi's)")
     ap.add_argument("--beta", default="new", choices=("c0", "zhang", "new"), help="beta velocity")
-    ap.add_argument("--integrator", nargs="+", choices=("midpoint", "verlet", "symplectic"),
+    ap.add_argument("--integrator", nargs="+", choices=("midpoint", "midpoint-split", "symplectic"),
                     help="integrators to time side by side (default: midpoint)")
     ap.add_argument("--shifting", nargs="+", default=["none"],
                     help="shifting forms to time side by side, e.g. none delta-plus (default: none)")

@@ -27,7 +27,7 @@ from figures_poiseuille import pareto_front  # noqa: E402
 
 CASE_ORDER = ("paper", "mach", "offset", "long", "mach_fine")
 VERDICT_COLORS = {"clean": "#7fc97f", "degraded": "#fdc086", "unstable": "#f0027f", "failed": "0.75"}
-INTEGRATOR_ORDER = ("midpoint", "verlet", "symplectic")
+INTEGRATOR_ORDER = ("midpoint", "midpoint-split", "symplectic")
 
 
 def hard_case_of(r):

@@ -183,7 +183,7 @@ def order_part(out_root, shiftings=SHIFTING):
     import taichi as ti
     ti.init(arch=ti.cpu, default_fp=ti.f64, cpu_max_num_threads=1, random_seed=0, log_level=ti.WARN)
     rows = []
-    for integrator in ("midpoint", "verlet", "symplectic"):
+    for integrator in ("midpoint", "midpoint-split", "symplectic"):
         for muscl in (False, True):
             for shifting in shiftings:
                 for cadence in (None, ORDER_CADENCE):

@@ -271,7 +271,7 @@ def write_results(rows, root):
 # ------------------------------------------------------------------ the paper's study matrix
 BETAS = ("c0", "zhang", "new")
 # The stability maps run every configuration over these integrators.
-STABILITY_INTEGRATORS = ("midpoint", "verlet", "symplectic")
+STABILITY_INTEGRATORS = ("midpoint", "midpoint-split", "symplectic")
 STABILITY_ETAS = (0.1, 0.3, 1.0, 3.0, 10.0)
 # hard cases of the stability maps: name -> (jet_impact flags, t_end, dp or None for the map's);
 # the group of a run is "stab_<name>"
