@@ -37,6 +37,7 @@ class SolverConfig:
     cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench/bench.py)
     neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi ((support + skin)/dp)^2, rounded up to 8
     neighbour_skin: float = 0.5    # [dp] the lists' margin (Verlet lists, tools/bench/bench.py); 0: rebuilt every step
+    fixed_dt: float = 0.0          # [s] every step this long (0: the adaptive step of Solver.time_step)
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)
@@ -74,6 +75,8 @@ class SolverConfig:
         if not (isinstance(self.neighbour_skin, (int, float)) and math.isfinite(self.neighbour_skin)
                 and 0 <= self.neighbour_skin <= MAX_SKIN):
             raise ConfigError(f"neighbour_skin must be between 0 and {MAX_SKIN} dp, got {self.neighbour_skin!r}")
+        if not (isinstance(self.fixed_dt, (int, float)) and math.isfinite(self.fixed_dt) and self.fixed_dt >= 0):
+            raise ConfigError(f"fixed_dt must be a non-negative number of seconds, got {self.fixed_dt!r}")
         if not (math.isfinite(self.nu) and self.nu >= 0):
             raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
         return self

@@ -30,7 +30,7 @@ SCALARS = ("c0", "rho0", "eta", "mass", "mu", "cfl", "density_band", "inv_c0", "
 VECTORS = ("g", "v_wall")
 # the SolverConfig fields these values come from (and the time step, on the host): two configs
 # that differ in these alone run the same compiled kernels (Solver.compile_key)
-CONFIG_FIELDS = ("c0", "rho0", "eta", "nu", "cfl", "density_band", "body_force", "wall_velocity")
+CONFIG_FIELDS = ("c0", "rho0", "eta", "nu", "cfl", "density_band", "body_force", "wall_velocity", "fixed_dt")
 
 
 @ti.data_oriented

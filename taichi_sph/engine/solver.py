@@ -240,8 +240,12 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
 
 
     def time_step(self):
-        """dt from the acoustic CFL, the viscous limit and the force limit (docs/scheme.md §8)."""
+        """dt from the acoustic CFL, the viscous limit and the force limit (docs/scheme.md §8), or
+        SolverConfig.fixed_dt when it is set (a step that does not depend on the state: runs that
+        differ in the frame of reference then take the very same steps)."""
         cfg = self.cfg
+        if cfg.fixed_dt > 0:
+            return cfg.fixed_dt
         v_max = math.sqrt(max(self._v_max2, 0.0))
         a_max = math.sqrt(max(self._a_max2, 0.0))
         dt = cfg.cfl * cfg.h / (cfg.c0 + v_max)

@@ -83,6 +83,11 @@ def common_parser(prog, description, defaults):
                    "(default: runs/<scene>)")
     p.add_argument("--snapshot-every", type=_number, default=defaults["snapshot_every"],
                    help="physical time between snapshots [s]")
+    p.add_argument("--dt", type=_number, default=None,
+                   help="a fixed time step [s] instead of the adaptive one (CFL, viscous and force limits)")
+    p.add_argument("--frame-velocity", type=_number, nargs=2, default=None, metavar=("WX", "WY"),
+                   help="run in a frame moving at -W: W [m/s] added to every particle and to the walls; the "
+                        "outputs are given back in the scene's frame (x - W t, v - W)")
     p.add_argument("--vmin", type=_number, default=None,
                    help="low end of the pictures' colour range (default: the scene's)")
     p.add_argument("--vmax", type=_number, default=None,
@@ -96,6 +101,8 @@ def common_parser(prog, description, defaults):
 
 def check_common(args):
     """Raises ConfigError for values that parse but make no sense."""
+    if args.dt is not None and not 0 < args.dt <= args.t_end:
+        raise ConfigError(f"--dt must be positive and at most --t-end, got {args.dt:g}")
     if not args.dp > 0:
         raise ConfigError(f"--dp must be positive, got {args.dp:g}")
     if not args.t_end > 0:

@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import __version__
 from ..platform import backend
-from . import cli, interrupt, io, outputs, warm
+from . import cli, frame, interrupt, io, outputs, warm
 from ..engine.config import ConfigError
 from ..engine.particles import FLUID
 from .progress import Progress
@@ -48,6 +48,10 @@ def parse(scene, argv=None):
         cli.check_common(args)
         scene.check(args)
         cfg, x, v, rho, kind = scene.build(args)
+        if args.dt is not None:
+            cfg.fixed_dt = float(args.dt)
+        if args.frame_velocity is not None:
+            cfg, v = frame.moving(cfg, v, args.frame_velocity, args.t_end)
         cfg.validate()
         picture = None if args.no_pictures else scene.picture(args)
         if picture:
@@ -67,6 +71,8 @@ def _base_summary(scene, args, cfg, arch, solver):
         "arch": arch, "arch_requested": args.arch, "particles": solver.n,
         "fluid_particles": solver.n_fluid, "t_end": args.t_end,
         "taichi_version": backend.taichi_version(), "taichi_sph_version": __version__,
+        "fixed_dt": cfg.fixed_dt or None,  # [s] --dt; None: the adaptive step
+        "frame_velocity": None if args.frame_velocity is None else list(args.frame_velocity),  # [m/s]
     }
 
 
@@ -142,6 +148,12 @@ def _run(scene, argv, ctx):
 
     overflow_said = []
 
+    def scene_frame(data):
+        """A snapshot in the scene's own frame (--frame-velocity: x - W t, v - W)."""
+        if args.frame_velocity is None:
+            return data
+        return frame.to_scene_frame(data, args.frame_velocity, solver.time, cfg)
+
     def say_overflow_once():
         """One line the first time the lists overflowed (their particles fall back to the grid)."""
         n = 0 if overflow_said else int(solver.pairs.run_overflows[None])
@@ -154,7 +166,7 @@ def _run(scene, argv, ctx):
 
     def snapshot():
         say_overflow_once()
-        data = solver.particles.to_numpy()
+        data = scene_frame(solver.particles.to_numpy())
         data.update(solver.free_surface.fields())  # for ParaView; the state is untouched
         writer.write(solver.time, solver.steps, data)
         diagnostics.record(data, solver.time, solver.steps)
@@ -226,7 +238,7 @@ def _run(scene, argv, ctx):
     summary["diagnostics"] = diagnostics.summary(status)
     if status == "completed":
         try:
-            summary.update(scene.summarize(solver, solver.particles.to_numpy()))
+            summary.update(scene.summarize(solver, scene_frame(solver.particles.to_numpy())))
         except Exception as e:
             status, reason = "error", f"post-processing failed: {type(e).__name__}: {e}"
             summary.update({"status": status, "stable": False, "reason": reason})
