@@ -81,3 +81,39 @@ class _FormerNames(_importlib_abc.MetaPathFinder, _importlib_abc.Loader):
 
 if not any(isinstance(f, _FormerNames) for f in _sys.meta_path):
     _sys.meta_path.insert(0, _FormerNames())  # before the path finders: these names are aliases
+
+
+# ---------------------------------------------------------------- the public API (docs/api.md)
+# What a scene script and a user's Python need, by these names alone; each is loaded on first use,
+# so that `import taichi_sph` stays light (no Taichi) and a scene can answer Ctrl-C before Taichi loads.
+_PUBLIC = {
+    "install_interrupts": ("run.interrupt", "install"),
+    "main": ("run.simulation", "run"),
+    "run_case": ("run.results", "run_case"),
+    "read_run": ("run.results", "read_run"),
+    "RunResult": ("run.results", "RunResult"),
+    "SolverConfig": ("engine.config", "SolverConfig"),
+    "ConfigError": ("engine.config", "ConfigError"),
+    "WALL_BETAS": ("engine.config", "WALL_BETAS"),
+    "FLUID": ("physics.kinds", "FLUID"),
+    "WALL": ("physics.kinds", "WALL"),
+    "SUPPORT_FACTOR": ("physics.kernel", "SUPPORT_FACTOR"),
+    "lattice": ("engine.geometry", "lattice"),
+    "wall_layers": ("engine.geometry", "wall_layers"),
+    "write_csv": ("run.io", "write_csv"),
+    "append_csv": ("run.io", "append_csv"),
+}
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name):
+    if name in _PUBLIC:
+        module, attr = _PUBLIC[name]
+        value = getattr(_importlib.import_module(f"{__name__}.{module}"), attr)
+        globals()[name] = value  # once loaded, an ordinary attribute
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PUBLIC))

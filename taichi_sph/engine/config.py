@@ -10,6 +10,7 @@ INTEGRATORS = ("midpoint", "midpoint-split", "symplectic")  # integrators.py
 # loops, not the Verlet scheme DualSPHysics users know by that name
 INTEGRATOR_ALIASES = {"verlet": "midpoint-split"}
 SHIFTING_FORMS = ("none", "delta-plus")  # shifting.py
+WALL_BETAS = ("scheme", "c0")  # the beta of a fluid-wall pair (pair_physics.py)
 MAX_SKIN = 2.0  # [dp] a wider skin only lengthens the lists
 
 
@@ -41,6 +42,7 @@ class SolverConfig:
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)
+    wall_beta: str = "scheme"      # fluid-wall pairs: scheme = the run's beta; c0 = the plain solver's (pair_physics.py)
     extra: dict = field(default_factory=dict)
 
     @property
@@ -68,6 +70,8 @@ class SolverConfig:
             raise ConfigError(f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}")
         if self.shifting not in SHIFTING_FORMS:
             raise ConfigError(f"unknown shifting {self.shifting!r}; choose one of {', '.join(SHIFTING_FORMS)}")
+        if self.wall_beta not in WALL_BETAS:
+            raise ConfigError(f"unknown wall_beta {self.wall_beta!r}; choose one of {', '.join(WALL_BETAS)}")
         if not (math.isfinite(self.eta) and self.eta >= 0):
             raise ConfigError(f"eta must be a non-negative number, got {self.eta!r}")
         if not (isinstance(self.neighbour_capacity, int) and self.neighbour_capacity >= 0):

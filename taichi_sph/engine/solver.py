@@ -69,6 +69,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         # neighbour grid and the particle count, compiled in anyway (run_parameters.py)
         self.h = cfg.h
         self.beta_kind = cfg.beta
+        self.wall_beta_c0 = cfg.wall_beta == "c0"  # compile-time: the fluid-wall pairs' beta
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
         self.viscous = cfg.nu > 0

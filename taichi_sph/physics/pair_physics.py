@@ -15,7 +15,7 @@ import taichi as ti
 from . import riemann
 from .kernel import kernel_gradient_factor, wendland_c2
 from .muscl import reconstruct_pair_scalar, reconstruct_pair_vector
-from .kinds import FLUID
+from .kinds import FLUID, WALL
 
 
 class PairPhysics:
@@ -43,6 +43,8 @@ class PairPhysics:
         u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
         R = self.prm
         beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
+        if ti.static(self.wall_beta_c0):  # SolverConfig.wall_beta: a wall's dummy state is no fluid state
+            beta = riemann.wall_pair_beta(self.particles.kind[j] == WALL, beta, R.c0[None])
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
         a = (-R.two_mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i

@@ -56,6 +56,16 @@ def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq):
 
 
 @ti.func
+def wall_pair_beta(is_wall, beta, c0):
+    """The beta of a pair whose right state is a wall's dummy particle (SolverConfig.wall_beta
+    "c0"): the plain solver's c0, the acoustic impedance rho c0 that resists a particle moving
+    into the wall; the run's beta between fluid particles. The paper's beta_new is 0 on every
+    approaching pair (eq. 6), a wall included: nothing but the pressure then stops a particle
+    that moves into the wall (docs/scheme.md §7)."""
+    return ti.select(is_wall, c0, beta)
+
+
+@ti.func
 def interface_velocity(rho_l, rho_r, u_l, u_r, p_l, p_r, c0):
     """Paper eq. (1): U* = (rho_l U_l + rho_r U_r)/(rho_l + rho_r) + (P_l - P_r)/(c0 (rho_l + rho_r))."""
     inv_sum = 1.0 / (rho_l + rho_r)  # one reciprocal, shared by the compiler across eqs 1, 2

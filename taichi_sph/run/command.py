@@ -5,6 +5,7 @@ of the command line; `taichi-sph <subcommand> --help` lists its options.
 
     taichi-sph jets --dp 0.01 --t-end 0.03 --muscl          # scenes/jet_impact.py
     taichi-sph poiseuille --dp 0.02 --beta zhang --eta 1     # scenes/poiseuille.py
+    taichi-sph dam-break --muscl                             # scenes/dam_break.py
     taichi-sph study --matrix quick --out runs/study         # tools/studies/study.py
     taichi-sph report --out runs/report                      # tools/studies/report.py
     taichi-sph bench --quick                                 # tools/bench/bench.py
@@ -20,6 +21,7 @@ from ..platform import paths
 SCENES = {
     "jets": ("jet_impact", "two water jets colliding (the paper's impact case)"),
     "poiseuille": ("poiseuille", "Poiseuille flow at Re = 1000 between two walls"),
+    "dam-break": ("dam_break", "a water column collapsing under gravity, against experiments"),
 }
 TOOLS = {
     "study": ("studies/study", "a matrix of runs, resumable, in parallel workers"),
@@ -28,7 +30,7 @@ TOOLS = {
     "compare": ("bench/compare_commit", "scene runs against an earlier commit (a git checkout)"),
     "ab": ("bench/ab_steps", "two solvers stepped side by side in one process"),
 }
-ALIASES = {"jet_impact": "jets"}
+ALIASES = {"jet_impact": "jets", "dam_break": "dam-break"}
 
 
 def usage():

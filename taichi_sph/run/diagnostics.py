@@ -9,7 +9,8 @@ and computes the energy and the voids (voids.py), in f64 from the snapshot's arr
 diagnostics.csv, one row a snapshot, appended as it is taken:
 
   energy_ratio            E/E0, E = sum over fluid of m (|v|^2/2 + e(rho)), e the elastic
-                          energy of the linear EOS per unit mass (elastic_energy); E0 at t = 0
+                          energy of the linear EOS per unit mass (elastic_energy), plus m g y
+                          under gravity (the scene's conservative_body_force); E0 at t = 0
   min_neighbour_distance  the closest pair involving a fluid particle, over dp
   clumped_fraction        fluid particles whose nearest neighbour is closer than CLUMP_DISTANCE dp
   void_fraction           area of the holes the particles enclose (each covering a disc of 0.75 dp,
@@ -65,10 +66,14 @@ def elastic_energy(rho, rho0, c0):
     return c0 * c0 * np.where(small, series, closed)
 
 
-def energy(velocity, density, mass, rho0, c0):
-    """E = sum m (|v|^2/2 + e(rho)) over the particles given, in f64."""
+def energy(velocity, density, mass, rho0, c0, position=None, force=None):
+    """E = sum m (|v|^2/2 + e(rho) - f.r) over the particles given, in f64; the potential
+    energy -m f.r of a conservative body force f (gravity: m g y) only when both are given."""
     v = np.asarray(velocity, dtype=np.float64)
-    return float(mass * np.sum(0.5 * np.sum(v * v, axis=1) + elastic_energy(density, rho0, c0)))
+    per_mass = 0.5 * np.sum(v * v, axis=1) + elastic_energy(density, rho0, c0)
+    if force is not None and position is not None:
+        per_mass = per_mass - np.asarray(position, dtype=np.float64) @ np.asarray(force, dtype=np.float64)
+    return float(mass * np.sum(per_mass))
 
 
 FIT_TERMS = 6  # 1, dx, dy, dx^2, dx dy, dy^2
@@ -260,13 +265,14 @@ class RunDiagnostics:
     (data) -> contact_gap for scenes with a contact plane; `dissipation` the rate [W per unit
     depth] at which a steady scene's physics dissipates (and its forcing supplies) energy."""
 
-    def __init__(self, solver, out_dir, p_ref, contact=None, dissipation=None):
+    def __init__(self, solver, out_dir, p_ref, contact=None, dissipation=None, potential_force=None):
         self.probe = NeighbourhoodProbe.of(solver)
         self.solver = solver
         self.path = os.path.join(out_dir, "diagnostics.csv")
         self.p_ref = float(p_ref)
         self.contact = contact
         self.dissipation = dissipation
+        self.potential_force = potential_force  # a conservative body force (gravity) or None
         self.rows = []
         self.e0 = None
         if os.path.exists(self.path):  # an earlier run's file (simulation.py clears the folder first anyway)
@@ -277,7 +283,8 @@ class RunDiagnostics:
         fluid = data["kind"] == FLUID
         cfg = self.solver.cfg
         row = snapshot_figures(fields, fluid, cfg.dp, self.p_ref, data["position"])
-        e = energy(data["velocity"][fluid], data["density"][fluid], cfg.mass, cfg.rho0, cfg.c0)
+        e = energy(data["velocity"][fluid], data["density"][fluid], cfg.mass, cfg.rho0, cfg.c0,
+                   data["position"][fluid], self.potential_force)
         if self.e0 is None:
             self.e0 = e
         row["energy_ratio"] = e / self.e0 if self.e0 > 0 else math.nan

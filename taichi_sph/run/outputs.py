@@ -29,10 +29,20 @@ PATTERNS = (RUN_FILES
                                                       "diagnostics.csv")))
 
 
+_SCENE_FILES = []  # the files the scenes declare (scene.output_files), as register_scene_files adds them
+
+
+def register_scene_files(names):
+    """Files a scene writes besides the common ones (its output_files): cleared and kept as those."""
+    for name in names:
+        if name not in RUN_FILES and name not in _SCENE_FILES:
+            _SCENE_FILES.append(name)
+
+
 def run_outputs(out_dir):
     """Paths in `out_dir` that a scene run writes (sorted)."""
     found = set()
-    for pattern in PATTERNS:
+    for pattern in PATTERNS + tuple(_SCENE_FILES) + tuple(f"{n}.tmp[0-9]*" for n in _SCENE_FILES):
         found.update(p for p in glob.glob(os.path.join(glob.escape(out_dir), pattern)) if os.path.isfile(p))
     return sorted(found)
 

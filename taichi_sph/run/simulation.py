@@ -13,6 +13,11 @@ A scene object provides:
   p_ref                         reference pressure of the diagnostics (set by build)
   contact_gap(data)             the diagnostics' contact_gap (optional: scenes with a contact plane)
   dissipation_rate              energy a steady scene dissipates per second (optional, set by build)
+  conservative_body_force       a body force with a potential, gravity (optional, set by build): the
+                                diagnostics' energy then counts the potential energy -m f.r
+  output_files                  names of the files the scene writes into the run's folder (optional):
+                                cleared before a run and kept with its outputs like the common ones
+docs/api.md describes each of these and what a run writes.
 """
 import os
 import sys
@@ -57,6 +62,7 @@ def parse(scene, argv=None):
         if picture:
             cli.check_colour_range(args, picture["vrange"])
         cli.prepare_out_dir(args.out)
+        outputs.register_scene_files(getattr(scene, "output_files", ()))
     except ConfigError as e:
         cli.fail(prog, str(e))
     outputs.set_aside_completed_run(args.out)  # a completed run's outputs come back if this one is interrupted
@@ -129,7 +135,8 @@ def _run(scene, argv, ctx):
     summary = _base_summary(scene, args, cfg, arch, solver)
     ctx.summary.update(summary)
     diagnostics = RunDiagnostics(solver, args.out, scene.p_ref, getattr(scene, "contact_gap", None),
-                                 getattr(scene, "dissipation_rate", None))
+                                 getattr(scene, "dissipation_rate", None),
+                                 getattr(scene, "conservative_body_force", None))
     writer = io.SnapshotWriter(args.out, attrs={k: v for k, v in summary.items() if v is not None})
     picture = None if args.no_pictures else scene.picture(args)
     frames = None

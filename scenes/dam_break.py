@@ -1,0 +1,230 @@
+#!/usr/bin/env python3
+"""A water column collapsing under gravity in a tank: the dam break (docs/writing_a_scene.md).
+
+The column, L wide and H = 2L high, stands at rest against the left wall of a tank 4L long
+(--tank-length, in L) and is released at t = 0: the set-up of Koshizuka & Oka (1996) and of
+Martin & Moyce (1952, n^2 = 2). Gravity is a body force, the initial pressure hydrostatic, the
+tank's walls the solver's dummy particles, the top a free surface. The surge front (the
+farthest fluid particle with at least two fluid neighbours within 1.5 dp) and the column's
+height at the left wall are recorded at each snapshot, against T = t sqrt(2g/L), in front.csv,
+and the front is compared with both experiments (scenes/data/dam_break_fronts.csv).
+With --tank-length 1 the column stays at rest between two walls: the hydrostatic test.
+"""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import taichi_sph as sph  # noqa: E402  (light: Taichi is not imported yet)
+
+if __name__ == "__main__":  # Ctrl-C is answered cleanly from here on, Taichi's import included
+    sph.install_interrupts("dam_break")
+
+import numpy as np  # noqa: E402
+
+EXPERIMENTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "dam_break_fronts.csv")
+
+
+def experimental_fronts(path=EXPERIMENTS):
+    """{source: (T, Z)} of the measured surge fronts, Z = z/L against T = t sqrt(2g/L)."""
+    out = {}
+    with open(path) as f:
+        lines = [line.strip().split(",") for line in f if line.strip() and not line.startswith("#")]
+    for source, t, z in lines[1:]:  # after the header: source,T,Z
+        out.setdefault(source, ([], []))
+        out[source][0].append(float(t))
+        out[source][1].append(float(z))
+    return {s: (np.array(t), np.array(z)) for s, (t, z) in out.items()}
+
+
+def front_deviation(t_nondim, z_nondim, experiments):
+    """(Z - Z_exp) / Z_exp against the nearer experiment at T (each interpolated linearly within
+    the T it covers; NaN where none covers T)."""
+    best = math.nan
+    for ts, zs in experiments.values():
+        if ts[0] <= t_nondim <= ts[-1]:
+            z_exp = float(np.interp(t_nondim, ts, zs))
+            dev = (z_nondim - z_exp) / z_exp
+            if not abs(dev) >= abs(best):  # also when best is NaN
+                best = dev
+    return best
+
+
+def farthest_with_neighbours(pos, along, dp, neighbours=2, radius=1.5):
+    """The largest `along` (a per-particle coordinate) of a particle of pos with at least
+    `neighbours` others within radius dp: a lone splash does not count. NaN if none has."""
+    order = np.argsort(-along, kind="stable")
+    k = 32
+    while True:
+        cand = order[:k]
+        near = pos[along >= along[cand[-1]] - radius * dp]  # only these can be within radius
+        d2 = ((pos[cand, None, :] - near[None, :, :]) ** 2).sum(axis=2)
+        count = (d2 < (radius * dp) ** 2).sum(axis=1) - 1  # less the particle itself
+        hit = np.nonzero(count >= neighbours)[0]
+        if len(hit):
+            return float(along[cand[hit[0]]])
+        if k >= len(order):
+            return math.nan
+        k *= 4
+
+
+class DamBreak:
+    name = "dam_break"
+    description = __doc__.strip()
+    column_width = 1.0  # L [m]
+    gravity = 9.81      # [m/s^2]
+    rho0 = 1000.0
+    max_mach = 0.25     # the surge runs at up to 2 sqrt(gH) (shallow-water theory); as the other scenes
+    # T = t sqrt(2g/L): 3.2 is where the experiments' fronts near the far wall; one snapshot each 0.2
+    defaults = {"dp": 0.025, "t_end": 3.2 / math.sqrt(2 * 9.81 / 1.0), "c0": 45.0,
+                "snapshot_every": 0.2 / math.sqrt(2 * 9.81 / 1.0)}
+    output_files = ("front.csv", "front.png")
+
+    @property
+    def column_height(self):
+        return 2.0 * self.column_width  # H = 2L (n^2 = 2 of Martin & Moyce)
+
+    def time_scale(self):
+        """sqrt(L / (2g)): T = t / time_scale()."""
+        return math.sqrt(self.column_width / (2.0 * self.gravity))
+
+    def add_arguments(self, parser):
+        parser.add_argument("--tank-length", type=float, default=4.0,
+                            help="tank length in column widths L (1: the column held at rest between two walls)")
+        parser.add_argument("--wall-beta", choices=sph.WALL_BETAS, default="c0",
+                            help="beta of the fluid-wall pairs: c0 = the plain solver's (the walls hold the water "
+                                 "whatever --beta is); scheme = --beta's own (beta = new then lets particles into "
+                                 "the walls, docs/scheme.md §7)")
+
+    def check(self, args):
+        L, dp = self.column_width, args.dp
+        n = L / dp
+        if n < 10:
+            raise sph.ConfigError(f"--dp {dp:g} is too coarse: fewer than 10 particles across the column "
+                                  f"(L = {L:g} m); use dp <= {L / 10:g}")
+        if n > 1000:
+            raise sph.ConfigError(f"--dp {dp:g} is absurdly fine for this scene (over 2M particles)")
+        if abs(n - round(n)) > 1e-6 * n:
+            raise sph.ConfigError(f"--dp {dp:g} must divide the column width L = {L:g} m "
+                                  "(e.g. 0.05, 0.025, 0.02, 0.0125)")
+        if not (math.isfinite(args.tank_length) and 1.0 <= args.tank_length <= 20.0):
+            raise sph.ConfigError(f"--tank-length {args.tank_length:g} must be from 1 (the column at rest) to 20 L")
+        if abs(args.tank_length * n - round(args.tank_length * n)) > 1e-6 * n:
+            raise sph.ConfigError(f"--tank-length {args.tank_length:g} L is not a whole number of dp ({dp:g} m)")
+        surge = 2.0 * math.sqrt(self.gravity * self.column_height)
+        if surge > self.max_mach * args.c0:
+            raise sph.ConfigError(f"--c0 {args.c0:g}: the surge's speed 2 sqrt(gH) = {surge:.3g} m/s would be "
+                                  f"{surge / args.c0:.3g} c0; the weakly-compressible model holds up to "
+                                  f"{self.max_mach:g} (use --c0 >= {surge / self.max_mach:.3g})")
+        if args.frame_velocity is not None:
+            raise sph.ConfigError("--frame-velocity: the tank's walls do not move with the frame in this scene")
+
+    def build(self, args):
+        dp, L, H, g = args.dp, self.column_width, self.column_height, self.gravity
+        tank = args.tank_length * L
+        wall_top = 2.0 * H  # the tank is twice as high as the column
+        layers = sph.wall_layers(args.h_factor)
+        t = layers * dp  # wall thickness
+        fluid = sph.lattice((0.0, 0.0), (L, H), dp)
+        walls = np.concatenate([
+            sph.lattice((-t, -t), (tank + t, 0.0), dp),      # floor, corners included
+            sph.lattice((-t, 0.0), (0.0, wall_top), dp),     # left wall
+            sph.lattice((tank, 0.0), (tank + t, wall_top), dp)])  # right wall
+        x = np.concatenate([fluid, walls])
+        kind = np.concatenate([np.full(len(fluid), sph.FLUID), np.full(len(walls), sph.WALL)])
+        v = np.zeros_like(x)
+        # at rest in hydrostatic balance: p = rho0 g (H - y), rho from the linear EOS p = c0^2 (rho - rho0)
+        rho = np.full(len(x), self.rho0)
+        rho[: len(fluid)] += self.rho0 * g * (H - fluid[:, 1]) / args.c0 ** 2
+        cfg = sph.SolverConfig(
+            dp=dp, c0=args.c0, rho0=self.rho0, h_factor=args.h_factor, beta=args.beta, eta=args.eta,
+            muscl=args.muscl, integrator=args.integrator, shifting=args.shifting, cfl=args.cfl,
+            body_force=(0.0, -g), wall_beta=args.wall_beta,
+            # splashes may rise above the walls: the guard's region is twice as high again
+            domain_lo=(-t - dp, -t - dp), domain_hi=(tank + t + dp, 2.0 * wall_top))
+        self.p_ref = self.rho0 * g * H  # the hydrostatic pressure at the floor
+        self.conservative_body_force = (0.0, -g)  # gravity: the diagnostics' energy counts m g y
+        self.dp, self.tank_length = dp, tank
+        self.experiments = experimental_fronts()
+        self.history = []  # (T, Z, height/H, deviation from the nearer experiment) a snapshot
+        self.front_figure = not getattr(args, "no_pictures", True)
+        return cfg, x, v, rho, kind
+
+    def picture(self, args):
+        tank = args.tank_length * self.column_width
+        return {"field": "pressure", "label": "p / (rho0 g H)", "vrange": (0.0, 1.0),
+                "extent": (-0.1, tank + 0.1, -0.1, 1.1 * self.column_height),
+                "radius": 0.75 * args.dp, "width": 900}
+
+    def picture_values(self, solver, data):
+        return data["pressure"] / self.p_ref
+
+    def measure(self, data):
+        """(Z, h/H): the surge front's distance from the left wall over L, and the height of the
+        column at the left wall (fluid within 2 dp of it) over H."""
+        fluid = data["kind"] == sph.FLUID
+        pos = np.asarray(data["position"][fluid], dtype=np.float64)
+        front = farthest_with_neighbours(pos, pos[:, 0], self.dp)
+        at_wall = pos[pos[:, 0] < 2.0 * self.dp]
+        height = farthest_with_neighbours(at_wall, at_wall[:, 1], self.dp) if len(at_wall) > 2 else math.nan
+        return front / self.column_width, height / self.column_height
+
+    def on_snapshot(self, solver, data, t):
+        """The front and the column height, appended to front.csv."""
+        z, height = self.measure(data)
+        t_nondim = t / self.time_scale()
+        dev = front_deviation(t_nondim, z, self.experiments)
+        self.history.append((t_nondim, z, height, dev))
+        sph.append_csv(os.path.join(solver.out_dir, "front.csv"),
+                       ["time_s", "T", "front_over_L", "height_over_H", "front_deviation_from_nearer_experiment"],
+                       [[t], [t_nondim], [z], [height], [dev]])
+
+    def summarize(self, solver, data):
+        z, height = self.measure(data)
+        if self.front_figure:
+            self.plot_front(os.path.join(solver.out_dir, "front.png"), solver.cfg)
+        rows = [r for r in self.history if 0.4 <= r[0] <= 3.0 + 1e-9 and math.isfinite(r[3])]
+        worst = max(rows, key=lambda r: abs(r[3])) if rows else None
+        return {"front_over_L": z, "height_over_H": height, "time_nondim": solver.time / self.time_scale(),
+                # the largest |front - nearer experiment| / experiment over the snapshots with 0.4 <= T <= 3
+                "front_deviation_max": abs(worst[3]) if worst else None,
+                "front_deviation_max_at_T": worst[0] if worst else None,
+                "front_deviation_mean": float(np.mean([r[3] for r in rows])) if rows else None,
+                "pressure_reference": self.p_ref, "column_width": self.column_width,
+                "column_height": self.column_height, "tank_length": self.tank_length, "gravity": self.gravity}
+
+    def plot_front(self, path, cfg):
+        """front.png: this run's front against both experiments (matplotlib, when installed)."""
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            return
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for (source, (ts, zs)), marker in zip(self.experiments.items(), "os^"):
+            ax.plot(ts, zs, marker, mfc="none", color="k", label=source.replace("_", " "))
+        t, z = [r[0] for r in self.history], [r[1] for r in self.history]
+        ax.plot(t, z, "-", color="C0", label=f"beta {cfg.beta}, MUSCL {'on' if cfg.muscl else 'off'}, "
+                                             f"dp = L/{self.column_width / cfg.dp:.0f}")
+        ax.set(xlabel="T = t sqrt(2g/L)", ylabel="front z / L", xlim=(0, max(3.4, max(t, default=0))),
+               title="dam break: surge front")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+
+    def report(self, summary):
+        dev = summary["front_deviation_max"]
+        text = "n/a" if dev is None else f"{100 * dev:.1f} % (T = {summary['front_deviation_max_at_T']:.2f})"
+        return (f"dam_break dp={summary['dp']:g} beta={summary['beta']} muscl={summary['muscl']}: "
+                f"front z/L = {summary['front_over_L']:.3f} at T = {summary['time_nondim']:.2f}, "
+                f"largest deviation from the experiments {text}, {summary['steps']} steps, "
+                f"{summary['wall_seconds']:.1f} s wall, {summary['particle_steps_per_second']:.3g} particle-steps/s")
+
+
+SCENE = DamBreak  # for runs from Python (tools/studies/study_workers.py)
+
+
+if __name__ == "__main__":
+    sys.exit(sph.main(DamBreak()))

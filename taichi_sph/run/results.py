@@ -1,0 +1,79 @@
+"""A run's outputs read back in Python: summary.json, diagnostics.csv and the snapshots of
+particles.h5 (docs/api.md, "Reading a run"), and a scene run from Python that returns them."""
+import csv
+import json
+import os
+
+import numpy as np
+
+from . import io
+
+
+class RunResult:
+    """What one run left in its folder. `exit_code` is the run's (0 done, 1 error, 2 bad input,
+    3 unstable, 130 interrupted; None when read from a folder), `summary` the dict of
+    summary.json, `diagnostics` the columns of diagnostics.csv (name -> array, one value a
+    snapshot). snapshots() reads particles.h5 on demand: [(time [s], {field: array})]."""
+
+    def __init__(self, out_dir, exit_code=None):
+        self.out_dir = out_dir
+        self.exit_code = exit_code
+        path = os.path.join(out_dir, "summary.json")
+        self.summary = {}
+        if os.path.exists(path):
+            with open(path) as f:
+                self.summary = json.load(f)
+        self.diagnostics = read_csv(os.path.join(out_dir, "diagnostics.csv"))
+
+    def csv(self, name):
+        """A CSV the run wrote (e.g. "front.csv") as {column: array}; {} when absent."""
+        return read_csv(os.path.join(self.out_dir, name))
+
+    def snapshots(self):
+        """[(time [s], {field: array})] of particles.h5, in time order and particle-id order."""
+        path = os.path.join(self.out_dir, "particles.h5")
+        return io.read_snapshots(path) if os.path.exists(path) else []
+
+    def __repr__(self):
+        return (f"RunResult({self.out_dir!r}, exit_code={self.exit_code}, "
+                f"status={self.summary.get('status')!r})")
+
+
+def read_csv(path):
+    """{column: float array} of a CSV with one header line (the run's CSVs); {} when absent."""
+    if not os.path.exists(path):
+        return {}
+    with open(path, newline="") as f:
+        header = next(csv.reader(f), None)
+    if not header:
+        return {}
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.size == 0:
+        return {name: np.empty(0) for name in header}
+    return {name: data[:, k] for k, name in enumerate(header)}
+
+
+def read_run(out_dir):
+    """The outputs of a run in out_dir (RunResult, exit_code None)."""
+    return RunResult(out_dir)
+
+
+def run_case(scene, argv=()):
+    """Runs a scene object with the command line argv (a list of strings, as the scene script
+    takes them; its --out folder, else runs/<scene.name>) in this process, and reads its outputs
+    back. Taichi is initialised by the run with its --arch and --precision. Bad input raises
+    SystemExit(2) after its one-line error, as the script exits."""
+    from . import simulation
+    argv = list(argv)
+    code = simulation.run(scene, argv)
+    out = _out_of(argv) or os.path.join("runs", scene.name)
+    return RunResult(out, exit_code=code)
+
+
+def _out_of(argv):
+    for k, a in enumerate(argv):
+        if a == "--out" and k + 1 < len(argv):
+            return argv[k + 1]
+        if a.startswith("--out="):
+            return a.split("=", 1)[1]
+    return None
