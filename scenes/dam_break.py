@@ -91,6 +91,9 @@ class DamBreak:
     def add_arguments(self, parser):
         parser.add_argument("--tank-length", type=float, default=4.0,
                             help="tank length in column widths L (1: the column held at rest between two walls)")
+        parser.add_argument("--wall-slip", choices=sph.WALL_SLIPS, default="free-slip",
+                            help="the walls' velocity in the Riemann problem: free-slip (inviscid walls: no friction) "
+                                 "or no-slip (the fluid's velocity mirrored)")
         parser.add_argument("--wall-beta", choices=sph.WALL_BETAS, default="c0",
                             help="beta of the fluid-wall pairs: c0 = the plain solver's (the walls hold the water "
                                  "whatever --beta is); scheme = --beta's own (beta = new then lets particles into "
@@ -131,6 +134,11 @@ class DamBreak:
             sph.lattice((-t, 0.0), (0.0, wall_top), dp),     # left wall
             sph.lattice((tank, 0.0), (tank + t, wall_top), dp)])  # right wall
         x = np.concatenate([fluid, walls])
+        # each wall particle's normal points to the nearest point of the tank's inside (corners: diagonal)
+        inside = np.column_stack([np.clip(x[:, 0], 0.0, tank), np.maximum(x[:, 1], 0.0)])
+        gap = inside - x
+        length = np.linalg.norm(gap, axis=1, keepdims=True)
+        self.wall_normals = np.divide(gap, length, out=np.zeros_like(gap), where=length > 0)
         kind = np.concatenate([np.full(len(fluid), sph.FLUID), np.full(len(walls), sph.WALL)])
         v = np.zeros_like(x)
         # at rest in hydrostatic balance: p = rho0 g (H - y), rho from the linear EOS p = c0^2 (rho - rho0)
@@ -139,7 +147,7 @@ class DamBreak:
         cfg = sph.SolverConfig(
             dp=dp, c0=args.c0, rho0=self.rho0, h_factor=args.h_factor, beta=args.beta, eta=args.eta,
             muscl=args.muscl, integrator=args.integrator, shifting=args.shifting, cfl=args.cfl,
-            body_force=(0.0, -g), wall_beta=args.wall_beta,
+            body_force=(0.0, -g), hydrostatic_jump=True, wall_slip=args.wall_slip, wall_beta=args.wall_beta,
             # splashes may rise above the walls: the guard's region is twice as high again
             domain_lo=(-t - dp, -t - dp), domain_hi=(tank + t + dp, 2.0 * wall_top))
         self.p_ref = self.rho0 * g * H  # the hydrostatic pressure at the floor
@@ -183,7 +191,7 @@ class DamBreak:
         z, height = self.measure(data)
         if self.front_figure:
             self.plot_front(os.path.join(solver.out_dir, "front.png"), solver.cfg)
-        rows = [r for r in self.history if 0.4 <= r[0] <= 3.0 + 1e-9 and math.isfinite(r[3])]
+        rows = [r for r in self.history if 0.4 - 1e-9 <= r[0] <= 3.0 + 1e-9 and math.isfinite(r[3])]
         worst = max(rows, key=lambda r: abs(r[3])) if rows else None
         return {"front_over_L": z, "height_over_H": height, "time_nondim": solver.time / self.time_scale(),
                 # the largest |front - nearer experiment| / experiment over the snapshots with 0.4 <= T <= 3

@@ -95,6 +95,7 @@ _PUBLIC = {
     "SolverConfig": ("engine.config", "SolverConfig"),
     "ConfigError": ("engine.config", "ConfigError"),
     "WALL_BETAS": ("engine.config", "WALL_BETAS"),
+    "WALL_SLIPS": ("engine.config", "WALL_SLIPS"),
     "FLUID": ("physics.kinds", "FLUID"),
     "WALL": ("physics.kinds", "WALL"),
     "SUPPORT_FACTOR": ("physics.kernel", "SUPPORT_FACTOR"),

@@ -222,3 +222,9 @@ def test_gradient_factor_is_dwdr_over_r():
     fr = np.zeros(2)
     _factor(np.linalg.norm(rij, axis=1), h, fr)
     np.testing.assert_allclose(fr[:, None] * rij, grad(rij, h), rtol=1e-12)
+
+
+def test_geometry_support_factor_is_the_kernels():
+    from taichi_sph.engine import geometry
+    from taichi_sph.physics import kernel
+    assert geometry.SUPPORT_FACTOR == kernel.SUPPORT_FACTOR

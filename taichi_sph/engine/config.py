@@ -11,6 +11,7 @@ INTEGRATORS = ("midpoint", "midpoint-split", "symplectic")  # integrators.py
 INTEGRATOR_ALIASES = {"verlet": "midpoint-split"}
 SHIFTING_FORMS = ("none", "delta-plus")  # shifting.py
 WALL_BETAS = ("scheme", "c0")  # the beta of a fluid-wall pair (pair_physics.py)
+WALL_SLIPS = ("no-slip", "free-slip")  # the walls' dummy velocity (boundary.py)
 MAX_SKIN = 2.0  # [dp] a wider skin only lengthens the lists
 
 
@@ -20,6 +21,8 @@ class ConfigError(ValueError):
 
 @dataclass
 class SolverConfig:
+    """The parameters of one run (docs/api.md, "SolverConfig"): a scene's build() returns it;
+    validate() raises ConfigError for a value the solver cannot run."""
     dp: float                      # particle spacing [m]
     c0: float                      # artificial sound speed [m/s]
     domain_lo: tuple               # corners of the region particles may occupy [m]
@@ -42,6 +45,8 @@ class SolverConfig:
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
     shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)
+    wall_slip: str = "no-slip"     # the walls' dummy velocity: no-slip | free-slip (needs the walls' normals)
+    hydrostatic_jump: bool = False  # first order: V*'s pressure jump relative to rho0 g.r_ij (gravity; riemann.py)
     wall_beta: str = "scheme"      # fluid-wall pairs: scheme = the run's beta; c0 = the plain solver's (pair_physics.py)
     extra: dict = field(default_factory=dict)
 
@@ -70,6 +75,8 @@ class SolverConfig:
             raise ConfigError(f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}")
         if self.shifting not in SHIFTING_FORMS:
             raise ConfigError(f"unknown shifting {self.shifting!r}; choose one of {', '.join(SHIFTING_FORMS)}")
+        if self.wall_slip not in WALL_SLIPS:
+            raise ConfigError(f"unknown wall_slip {self.wall_slip!r}; choose one of {', '.join(WALL_SLIPS)}")
         if self.wall_beta not in WALL_BETAS:
             raise ConfigError(f"unknown wall_beta {self.wall_beta!r}; choose one of {', '.join(WALL_BETAS)}")
         if not (math.isfinite(self.eta) and self.eta >= 0):

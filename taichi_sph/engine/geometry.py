@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from ..physics.kernel import SUPPORT_FACTOR
+SUPPORT_FACTOR = 2.0  # the kernel's support over h (physics/kernel.py; here without importing Taichi)
 
 
 def lattice(lo, hi, dp):

@@ -96,7 +96,10 @@ class ParticleKernels(PairPhysics):
                 p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.prm.g[None], ti.Vector.zero(float, 2))
                 P.p[i] = p_w
                 self.dens[i] = boundary.wall_density(p_w, self.prm.rho0[None], self.prm.c0[None])
-                self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.prm.v_wall[None])
+                if ti.static(self.free_slip):  # SolverConfig.wall_slip
+                    self.vel[i] = boundary.wall_velocity_freeslip(acc.vw, acc.w, self.prm.v_wall[None], P.normal[i])
+                else:
+                    self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.prm.v_wall[None])
 
     @ti.kernel
     def _gradients(self):

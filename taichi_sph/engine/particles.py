@@ -14,8 +14,13 @@ class Particles:
     `pid` is each particle's original index; the arrays are permuted by cell when binning.
     """
 
-    def __init__(self, n, muscl=False, serial=False):
+    def __init__(self, n, muscl=False, serial=False, normals=False):
         self.n = int(n)
+        # the walls' unit normals into the fluid (free-slip walls, SolverConfig.wall_slip); 0 for fluid
+        self.has_normals = bool(normals)
+        if self.has_normals:
+            self.normal = ti.Vector.field(2, float, self.n)
+            self._normal_tmp = ti.Vector.field(2, float, self.n)
         self.serial = bool(serial)  # the permutation's loops on one thread (loop_policy.py)
         self.x = ti.Vector.field(2, float, self.n)
         self.v = ti.Vector.field(2, float, self.n)
@@ -50,13 +55,23 @@ class Particles:
         """The numpy float type of the fields' precision (host copies in and out)."""
         return np.float32 if self.rho.dtype == ti.f32 else np.float64
 
-    def load(self, x, v, rho, kind):
+    def load(self, x, v, rho, kind, normal=None):
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.n, 2):
             raise ValueError(f"expected {self.n} positions, got {x.shape}")
         dtype = self.host_float
         self._load(np.ascontiguousarray(x, dtype=dtype), np.ascontiguousarray(v, dtype=dtype),
                    np.ascontiguousarray(rho, dtype=dtype), np.ascontiguousarray(kind, dtype=np.int32))
+        if self.has_normals:
+            normal = np.asarray(normal, dtype=np.float64)
+            if normal.shape != (self.n, 2):
+                raise ValueError(f"expected {self.n} wall normals, got {normal.shape}")
+            self._load_normals(np.ascontiguousarray(normal, dtype=dtype))
+
+    @ti.kernel
+    def _load_normals(self, normal: ti.types.ndarray(ndim=2)):
+        for i in range(self.n):
+            self.normal[i] = ti.Vector([normal[i, 0], normal[i, 1]])
 
     @ti.kernel
     def _load(self, x: ti.types.ndarray(ndim=2), v: ti.types.ndarray(ndim=2), rho: ti.types.ndarray(ndim=1),
@@ -117,6 +132,8 @@ class Particles:
             self._p_tmp[k] = self.p[o]
             self._drho_tmp[k] = self.drho[o]
             self._acc_tmp[k] = self.acc[o]
+            if ti.static(self.has_normals):
+                self._normal_tmp[k] = self.normal[o]
         ti.loop_config(serialize=self.serial)
         for k in range(self.n):
             self.x[k] = self._x_tmp[k]
@@ -129,6 +146,8 @@ class Particles:
             self.p[k] = self._p_tmp[k]
             self.drho[k] = self._drho_tmp[k]
             self.acc[k] = self._acc_tmp[k]
+            if ti.static(self.has_normals):
+                self.normal[k] = self._normal_tmp[k]
 
     @ti.kernel
     def permute(self, order: ti.template()):

@@ -26,7 +26,7 @@ from .particles import FLUID, WALL, Particles
 from .run_parameters import CONFIG_FIELDS, RunParameters
 
 class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
-    def __init__(self, cfg: SolverConfig, x, v, rho, kind):
+    def __init__(self, cfg: SolverConfig, x, v, rho, kind, normal=None):
         self.cfg = cfg.validate()
         frontend_cache.enable()  # Taichi's frontend memoised: most of a cached scheme's compiling
         self.collect_beta = bool(cfg.collect_beta_stats)  # compile-time switch of the force loops
@@ -37,7 +37,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.has_walls = bool(np.any(kind == WALL))
         self.serial_cheap = cheap_loops_serial(self.n)  # compile-time: small runs (loop_policy.py)
         self.serial_pairs = pair_loops_serial(self.n)
-        self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap)
+        self.free_slip = cfg.wall_slip == "free-slip"  # compile-time: the walls' velocity (boundary.py)
+        self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap, normals=self.free_slip)
         self.key = self.compile_key(cfg, kind)
         # the velocity and density the pair loops read: the stage states of the integrator
         self.vel = self.particles.v_mid
@@ -70,6 +71,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.h = cfg.h
         self.beta_kind = cfg.beta
         self.wall_beta_c0 = cfg.wall_beta == "c0"  # compile-time: the fluid-wall pairs' beta
+        # compile-time: V*'s pressure jump relative to the hydrostatic one (first order: MUSCL reconstructs it)
+        self.hydrostatic_jump = bool(cfg.hydrostatic_jump) and not cfg.muscl
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
         self.viscous = cfg.nu > 0
@@ -87,11 +90,14 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
             # 1: the next step's force loops record beta (a float: an i32 0-d field read back garbage on
             # Vulkan f64 with MUSCL, Taichi 1.7.4)
             self.recording_beta = ti.field(float, ())
-        self._start_run(x, v, rho, kind)
+        self._start_run(x, v, rho, kind, normal)
 
-    def _start_run(self, x, v, rho, kind):
-        """The initial state and the host's record of a run at t = 0 (initialize() comes next)."""
-        self.particles.load(x, v, rho, kind)
+    def _start_run(self, x, v, rho, kind, normal=None):
+        """The initial state and the host's record of a run at t = 0 (initialize() comes next);
+        `normal`: the walls' unit normals into the fluid, n x 2 (free-slip walls only)."""
+        if self.free_slip and normal is None:
+            raise ValueError("free-slip walls (SolverConfig.wall_slip) need the walls' normals (the scene's wall_normals)")
+        self.particles.load(x, v, rho, kind, normal)
         self.pairs.reset_run_statistics()
         self.list_builds = 0
         self._recording = None  # the host's copy of recording_beta[None] (None: to be written)
@@ -123,7 +129,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         kind = np.ascontiguousarray(kind, dtype=np.int32)
         return repr(sorted(d.items())), hashlib.sha1(kind.tobytes()).hexdigest()
 
-    def restart(self, cfg: SolverConfig, x, v, rho, kind):
+    def restart(self, cfg: SolverConfig, x, v, rho, kind, normal=None):
         """This solver ready for another run of its compile key, with no kernel compiled: the new
         numbers, the new initial state and time 0; initialize() next, as after construction.
         Bitwise the run a new solver would do (tests/test_warm_runs.py)."""
@@ -132,7 +138,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
                              "(Solver.compile_key)")
         self.cfg = cfg.validate()
         self.prm.fill(cfg)
-        self._start_run(x, v, rho, kind)
+        self._start_run(x, v, rho, kind, normal)
 
     # ================================================================ driver
     def _phase(self, name, fn):

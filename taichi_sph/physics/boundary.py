@@ -26,3 +26,16 @@ def wall_velocity_noslip(sum_vw, sum_w, v_wall):
 def wall_density(p_w, rho0, c0):
     """Inverse of the linear EOS p = c0^2 (rho - rho0)."""
     return rho0 + p_w / (c0 * c0)
+
+
+@ti.func
+def wall_velocity_freeslip(sum_vw, sum_w, v_wall, n):
+    """Free slip: the fluid velocity v_f = sum_f v_f W_wf / sum_f W_wf with its part normal to the
+    wall mirrored about the wall's, v_w = v_f - 2 ((v_f - v_wall).n) n (n the wall's unit normal):
+    a motion into or out of the wall makes the Riemann problem's jump, a motion along it none (an
+    inviscid wall: no friction). A wall particle that sees no fluid gets v_wall."""
+    v_w = v_wall
+    if sum_w > 0.0:
+        v_f = sum_vw / sum_w
+        v_w = v_f - 2.0 * (v_f - v_wall).dot(n) * n
+    return v_w

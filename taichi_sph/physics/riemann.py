@@ -66,6 +66,18 @@ def wall_pair_beta(is_wall, beta, c0):
 
 
 @ti.func
+def hydrostatic_right_pressure(p_r, rho0, g, r_ij):
+    """The right state's pressure with the hydrostatic jump between the pair added, p_r + rho0 g.r_ij
+    (r_ij = r_i - r_j; SolverConfig.hydrostatic_jump): the pressure jump P_l - P_r of eq. (1)'s V*
+    then measures the departure from hydrostatic balance, rho0 g.r_ij being p_i - p_j at rest under
+    gravity g. Without it, first order, the jump of a column at rest diffuses its density (a flux
+    g.r_ij/(2 c0) a pair) which cancels inside but not at the free surface, and the surface rises;
+    MUSCL reconstructs the hydrostatic gradient and needs none (the same idea as Antuono et al.'s
+    (2012) hydrostatic correction of delta-SPH's density diffusion)."""
+    return p_r + rho0 * g.dot(r_ij)
+
+
+@ti.func
 def interface_velocity(rho_l, rho_r, u_l, u_r, p_l, p_r, c0):
     """Paper eq. (1): U* = (rho_l U_l + rho_r U_r)/(rho_l + rho_r) + (P_l - P_r)/(c0 (rho_l + rho_r))."""
     inv_sum = 1.0 / (rho_l + rho_r)  # one reciprocal, shared by the compiler across eqs 1, 2

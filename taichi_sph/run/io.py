@@ -74,6 +74,8 @@ def _json_default(o):
 
 
 def write_csv(path, header, columns):
+    """Writes columns (equal-length sequences, one per header name) as a CSV with one header line,
+    comma-separated, 10 significant digits; atomically: a reader sees the old file or the new."""
     data = np.column_stack([np.asarray(c, dtype=float) for c in columns])
     with _replaced_atomically(path) as tmp:
         np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")

@@ -15,6 +15,8 @@ A scene object provides:
   dissipation_rate              energy a steady scene dissipates per second (optional, set by build)
   conservative_body_force       a body force with a potential, gravity (optional, set by build): the
                                 diagnostics' energy then counts the potential energy -m f.r
+  wall_normals                  the walls' unit normals into the fluid, n x 2 (set by build; free-slip
+                                walls, SolverConfig.wall_slip, need them)
   output_files                  names of the files the scene writes into the run's folder (optional):
                                 cleared before a run and kept with its outputs like the common ones
 docs/api.md describes each of these and what a run writes.
@@ -129,7 +131,9 @@ def _run(scene, argv, ctx):
         from . import render
 
     t0 = time.perf_counter()
-    solver = session.solver(cfg, x, v, rho, kind) if session is not None else Solver(cfg, x, v, rho, kind)
+    normal = getattr(scene, "wall_normals", None)  # free-slip walls (SolverConfig.wall_slip)
+    solver = (session.solver(cfg, x, v, rho, kind, normal) if session is not None
+              else Solver(cfg, x, v, rho, kind, normal))
     solver.out_dir = args.out
     code, msg = solver.initialize()
     summary = _base_summary(scene, args, cfg, arch, solver)

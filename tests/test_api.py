@@ -1,0 +1,91 @@
+"""The public API (docs/api.md): the names of `import taichi_sph as sph`, each documented, the
+package light to import, and the dam break written against those names alone."""
+import ast
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+import taichi_sph as sph
+from conftest import ROOT
+
+API_PAGE = os.path.join(ROOT, "docs", "api.md")
+CONSTANTS = {"FLUID", "WALL", "SUPPORT_FACTOR", "WALL_BETAS", "WALL_SLIPS"}
+
+
+def listed_names():
+    """The names of docs/api.md's table of public names (first column, `sph.NAME...`)."""
+    text = open(API_PAGE).read()
+    table = text.split("## Public names", 1)[1].split("\n## ", 1)[0]
+    return {n for cell in re.findall(r"^\| (.*?) \|", table, flags=re.M) for n in re.findall(r"`sph\.(\w+)", cell)}
+
+
+def test_the_page_lists_every_public_name():
+    assert listed_names() == set(sph.__all__)
+
+
+@pytest.mark.parametrize("name", sorted(set(sph.__all__) - CONSTANTS))
+def test_each_public_name_has_a_docstring(name):
+    obj = getattr(sph, name)
+    assert obj.__doc__ and len(obj.__doc__.strip()) > 20, name
+    assert not obj.__module__.startswith("builtins")
+
+
+def test_constants_have_their_values():
+    assert (sph.FLUID, sph.WALL, sph.SUPPORT_FACTOR, sph.WALL_BETAS, sph.WALL_SLIPS) == (0, 1, 2.0, ("scheme", "c0"), ("no-slip", "free-slip"))
+
+
+def test_an_unknown_name_is_an_attribute_error():
+    with pytest.raises(AttributeError):
+        sph.solver_of_the_day
+
+
+def test_import_is_light():
+    """import taichi_sph loads no Taichi (a scene answers Ctrl-C before it does), nor do its
+    light names; SolverConfig does (the beta kinds are the physics')."""
+    code = ("import sys, taichi_sph as sph; sph.install_interrupts; sph.lattice; sph.append_csv; sph.read_run;"
+            "print('taichi' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr
+
+
+def test_the_dam_break_uses_public_names_only():
+    tree = ast.parse(open(os.path.join(ROOT, "scenes", "dam_break.py")).read())
+    imports = [n for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))]
+    ours = [n for n in imports if (isinstance(n, ast.ImportFrom) and (n.module or "").startswith("taichi_sph"))
+            or (isinstance(n, ast.Import) and any(a.name.startswith("taichi_sph") for a in n.names))]
+    assert len(ours) == 1 and isinstance(ours[0], ast.Import)
+    assert [(a.name, a.asname) for a in ours[0].names] == [("taichi_sph", "sph")]
+    used = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
+            and isinstance(n.value, ast.Name) and n.value.id == "sph"}
+    assert used and used <= set(sph.__all__), used - set(sph.__all__)
+
+
+def test_lattice_and_wall_layers():
+    x = sph.lattice((0.0, 0.0), (1.0, 0.5), 0.25)
+    assert x.shape == (8, 2)
+    assert x[0].tolist() == [0.125, 0.125] and x[-1].tolist() == [0.875, 0.375]
+    assert sph.lattice((0, 0), (0, 1), 0.1).shape == (0, 2)
+    assert sph.wall_layers(2.0) == 4 and sph.wall_layers(1.3) == 3 and sph.wall_layers(1.0) == 2
+
+
+def test_run_case_from_python(tmp_path):
+    """A scene run from Python (run_case) and read back: summary, diagnostics, a scene CSV and
+    the snapshots; read_run gives the same from the folder."""
+    out = tmp_path / "db"
+    code = f"""
+import sys; sys.path.insert(0, {os.path.join(ROOT, 'scenes')!r})
+import numpy as np, taichi_sph as sph
+from dam_break import DamBreak
+r = sph.run_case(DamBreak(), ["--dp", "0.05", "--t-end", "0.05", "--snapshot-every", "0.025", "--no-pictures",
+                              "--quiet", "--out", {str(out)!r}])
+again = sph.read_run({str(out)!r})
+snaps = r.snapshots()
+print(r.exit_code, r.summary["status"], len(r.diagnostics["energy_ratio"]), len(r.csv("front.csv")["T"]),
+      len(snaps), snaps[-1][1]["position"].shape[1], again.summary == r.summary, again.exit_code)
+"""
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split() == ["0", "completed", "3", "3", "3", "2", "True", "None"]

@@ -1,0 +1,145 @@
+"""The dam break (scenes/dam_break.py): its front against the experiments, the walls holding the
+water, the column at rest in hydrostatic balance for every beta, and its refusals."""
+import json
+import math
+import os
+import tempfile
+import types
+
+import numpy as np
+import pytest
+
+from conftest import run_script
+from dam_break import DamBreak, experimental_fronts, farthest_with_neighbours, front_deviation
+
+RHO0, G = 1000.0, 9.81
+
+
+def scene_args(**kw):
+    a = dict(dp=0.05, c0=45.0, h_factor=2.0, beta="new", eta=3.0, muscl=False, integrator="midpoint",
+             shifting="none", cfl=0.25, tank_length=4.0, wall_beta="c0", wall_slip="free-slip", no_pictures=True,
+             frame_velocity=None)
+    a.update(kw)
+    return types.SimpleNamespace(**a)
+
+
+@pytest.fixture(scope="module")
+def coarse_run(tmp_path_factory):
+    """The default dam break at dp = L/20, beta = new, first order, to T = 3.2, as a user runs it."""
+    out = tmp_path_factory.mktemp("dam_break")
+    proc = run_script("scenes/dam_break.py", "--dp", "0.05", "--out", str(out), "--no-pictures", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_front_follows_the_experiments(coarse_run):
+    """Within 15 % of the nearer experiment at every snapshot of 0.4 <= T <= 3; at this resolution
+    7.9 % at worst (T = 2, ahead) and +3.3 % on average (measured, f64)."""
+    out, s = coarse_run
+    assert s["status"] == "completed" and s["time_nondim"] == pytest.approx(3.2, rel=1e-9)
+    rows = np.loadtxt(out / "front.csv", delimiter=",", skiprows=1)
+    t, z, dev = rows[:, 1], rows[:, 2], rows[:, 4]
+    inside = (t >= 0.4 - 1e-9) & (t <= 3.0 + 1e-9)
+    assert inside.sum() == 14  # a snapshot each 0.2 of T
+    assert np.all(np.abs(dev[inside]) < 0.15), dev[inside]
+    assert s["front_deviation_max"] == pytest.approx(np.max(np.abs(dev[inside])), rel=1e-9)
+    assert s["front_deviation_max"] == pytest.approx(0.079, abs=0.02)
+    assert s["front_deviation_mean"] == pytest.approx(0.033, abs=0.02)
+    assert z[0] == pytest.approx(1.0 - 0.025, rel=1e-9)  # the column's last particle at t = 0
+    assert np.all(np.diff(z) >= -1e-9)  # the surge only advances
+
+
+def test_the_walls_hold_the_water(coarse_run):
+    """No fluid particle past the first row of wall particles (dp/2 inside the wall line) at the
+    end (beta = new; wall_beta c0; with wall_beta scheme some do at finer dp, docs/scheme.md §7)."""
+    out, s = coarse_run
+    import h5py
+    with h5py.File(out / "particles.h5", "r") as f:
+        last = f["snapshots"][sorted(f["snapshots"])[-1]]
+        x = last["position"][()][last["kind"][()] == 0]
+    half = 0.5 * s["dp"]
+    assert np.all(x[:, 0] > -half) and np.all(x[:, 1] > -half) and np.all(x[:, 0] < 4.0 + half)
+
+
+def test_energy_counts_gravity(coarse_run):
+    """E/E0 with the potential energy m g y: the collapse converts it into kinetic energy and loses
+    some to the scheme, so the ratio is below 1 but most is kept (0.91 at this resolution)."""
+    _, s = coarse_run
+    d = s["diagnostics"]
+    # m g y over 800 particles of 2.5 kg with mean height H/2 = 1 m, and a little elastic energy
+    assert d["energy_initial"] == pytest.approx(RHO0 * 0.05 ** 2 * 800 * G * 1.0, rel=0.01)
+    assert 0.8 < d["energy_ratio"] < 0.97
+
+
+@pytest.mark.parametrize("beta", ["new", "zhang", "c0"])
+def test_column_at_rest_stays_hydrostatic(beta):
+    """Walls on both sides (--tank-length 1), 1 s: the floor's pressure (the bottom row's, over the
+    last half second, plus rho0 g dp/2) within 2 % of rho0 g H, the mean drift under 0.05 dp and
+    none over 0.25 dp, the kinetic energy decaying (its mean over the last quarter second under
+    0.6 of the first's). Measured (dp = L/20, f64): floor pressure +1.8 %, drift 0.015/0.15 dp,
+    kinetic energy 0.32 of the first quarter's (new; c0: 0.006/0.044 dp, 0.21). Without the
+    hydrostatic jump of V* (riemann.hydrostatic_right_pressure) the surface rows rise steadily
+    and the kinetic energy does not decay."""
+    from taichi_sph.engine.solver import Solver
+    scene = DamBreak()
+    args = scene_args(beta=beta, tank_length=1.0)
+    cfg, x, v, rho, kind = scene.build(args)
+    solver = Solver(cfg, x, v, rho, kind, scene.wall_normals)
+    solver.out_dir = tempfile.mkdtemp(prefix="hydrostatic_")
+    assert solver.initialize()[0] == 0
+    fluid = kind == 0
+    x0 = x[fluid]
+    times = np.arange(1, 51) * 0.02
+    ke, p_bottom = [], []
+    for t in times:
+        code, msg = solver.advance(t)
+        assert code == 0, msg
+        d = solver.particles.to_numpy()
+        o = np.argsort(d["id"])
+        pos, vel, p = d["position"][o][fluid], d["velocity"][o][fluid], d["pressure"][o][fluid]
+        ke.append(0.5 * np.sum(vel ** 2))
+        p_bottom.append(p[x0[:, 1] < args.dp].mean())  # the row that started at the bottom
+    drift = np.linalg.norm(pos - x0, axis=1) / args.dp
+    assert drift.mean() < 0.05 and drift.max() < 0.25, (drift.mean(), drift.max())
+    p_floor = np.mean(p_bottom[25:]) + RHO0 * G * 0.5 * args.dp  # the bottom row is dp/2 up
+    assert abs(p_floor / (RHO0 * G * 2.0) - 1.0) < 0.02, p_floor / (RHO0 * G * 2.0)
+    assert np.mean(ke[-12:]) < 0.6 * np.mean(ke[:12]), ke
+
+
+def test_experimental_fronts_are_the_papers():
+    fronts = experimental_fronts()
+    assert set(fronts) == {"koshizuka_oka_1996", "martin_moyce_1952"}
+    t, z = fronts["martin_moyce_1952"]
+    assert len(t) == 6 and t[0] == 0.832 and z[-1] == 4.944
+    assert np.all(np.diff(fronts["koshizuka_oka_1996"][0]) > 0)
+
+
+def test_front_deviation_takes_the_nearer_experiment():
+    fronts = {"a": (np.array([0.0, 2.0]), np.array([1.0, 3.0])), "b": (np.array([1.0, 3.0]), np.array([2.5, 4.5]))}
+    # T = 1.5: a gives 2.5, b gives 3.0; Z = 2.8 is 12 % above a and 6.67 % below b
+    assert front_deviation(1.5, 2.8, fronts) == pytest.approx((2.8 - 3.0) / 3.0)
+    assert front_deviation(0.5, 1.65, fronts) == pytest.approx(0.1)  # only a covers T = 0.5
+    assert math.isnan(front_deviation(3.5, 5.0, fronts))
+
+
+def test_front_ignores_a_lone_splash():
+    dp = 0.1
+    body = np.array([[x, y] for x in np.arange(0, 1.0, dp) for y in (0.05, 0.15)])
+    splash = np.array([[2.0, 0.5]])
+    pos = np.concatenate([body, splash])
+    assert farthest_with_neighbours(pos, pos[:, 0], dp) == pytest.approx(0.9)
+    pair = np.concatenate([body, [[2.0, 0.5], [2.05, 0.5]]])  # two particles: one neighbour each
+    assert farthest_with_neighbours(pair, pair[:, 0], dp) == pytest.approx(0.9)
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--dp", "0.03"], "must divide the column width"),
+    (["--c0", "20"], "use --c0 >="),
+    (["--tank-length", "0.5"], "--tank-length"),
+    (["--frame-velocity", "1", "0"], "--frame-velocity"),
+    (["--wall-slip", "sticky"], "--wall-slip"),
+])
+def test_bad_input_is_refused_in_one_line(argv, says, tmp_path):
+    proc = run_script("scenes/dam_break.py", *argv, "--out", str(tmp_path / "run"))
+    assert proc.returncode == 2 and says in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert not (tmp_path / "run" / "summary.json").exists()
