@@ -53,6 +53,8 @@ def front_deviation(t_nondim, z_nondim, experiments):
 def farthest_with_neighbours(pos, along, dp, neighbours=2, radius=1.5):
     """The largest `along` (a per-particle coordinate) of a particle of pos with at least
     `neighbours` others within radius dp: a lone splash does not count. NaN if none has."""
+    if len(pos) == 0:
+        return math.nan
     order = np.argsort(-along, kind="stable")
     k = 32
     while True:
@@ -119,7 +121,7 @@ class DamBreak:
             raise sph.ConfigError(f"--c0 {args.c0:g}: the surge's speed 2 sqrt(gH) = {surge:.3g} m/s would be "
                                   f"{surge / args.c0:.3g} c0; the weakly-compressible model holds up to "
                                   f"{self.max_mach:g} (use --c0 >= {surge / self.max_mach:.3g})")
-        if args.frame_velocity is not None:
+        if getattr(args, "frame_velocity", None) is not None:
             raise sph.ConfigError("--frame-velocity: the tank's walls do not move with the frame in this scene")
 
     def build(self, args):
