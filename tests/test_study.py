@@ -103,3 +103,45 @@ def test_ctrl_c_twice_is_one_line_and_exit_130(tmp_path):
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("study: interrupted"), err
+
+
+def test_dam_break_runs_every_configuration_once():
+    """quick and full: every beta (zhang at eta 3 and 1) x MUSCL x shifting off/on, once, at dp = L/20
+    and L/40, to the scene's end time; the scene's own snapshot cadence (the front's rows)."""
+    import dam_break
+    want = {(b, e if b == "zhang" else None, m, sh) for b, e in study.DAM_BREAK_BETAS for m in (False, True)
+            for sh in (None, "delta-plus")}
+    assert len(want) == 16
+    for mode, dp in (("quick", 0.05), ("full", 0.025)):
+        runs = [s for s in study.build_matrix(mode) if s["scene"] == "dam_break"]
+        got = [(s["beta"], s["eta"] if s["beta"] == "zhang" else None, s["muscl"], s["shifting"]) for s in runs]
+        assert sorted(got, key=repr) == sorted(want, key=repr), mode
+        assert {s["dp"] for s in runs} == {dp} and all(s["groups"] == ["dam_break"] for s in runs)
+        assert {s["t_end"] for s in runs} == {dam_break.DamBreak.defaults["t_end"]}
+    smoke = [s for s in study.build_matrix("smoke") if s["scene"] == "dam_break"]
+    assert {s["beta"] for s in smoke} == {"c0", "new"}
+    cmd = study.command(runs[-1], "/tmp/x", 1)
+    assert "--snapshot-every" not in cmd and cmd[cmd.index("--shifting") + 1] == "delta-plus"
+    # the arguments a warm worker hands the scene build the spec's scheme
+    from taichi_sph.run import cli
+    scene = dam_break.DamBreak()
+    parser = cli.common_parser("dam_break.py", scene.description, scene.defaults)
+    scene.add_arguments(parser)
+    for s in (runs[-1], runs[2]):
+        args = parser.parse_args(study.command(s, "/tmp/x", 1)[2:])
+        scene.check(args)
+        cfg = scene.build(args)[0]
+        assert (cfg.beta, cfg.muscl, cfg.shifting, cfg.dp) == (s["beta"], s["muscl"], s["shifting"] or "none", 0.025)
+        assert cfg.eta == s["eta"] and args.t_end == s["t_end"] and args.tank_length == 4.0
+    assert study.estimated_seconds(smoke[0]) > study.START_SECONDS
+
+
+def test_row_carries_the_dam_break_figures(tmp_path):
+    s = study.spec("dam_break", 0.05, "new", t_end=0.72, groups=["dam_break"])
+    summary = {"status": "completed", "front_deviation_max": 0.0446, "front_deviation_max_at_T": 0.6,
+               "front_deviation_mean": -0.0103, "front_over_L": 3.85,
+               "diagnostics": {"verdict": "degraded", "energy_ratio": 0.787, "clumped_fraction": 0.2}}
+    r = study.row(s, summary, str(tmp_path / study.run_id(s)), str(tmp_path))
+    assert (r["front_deviation_max"], r["front_deviation_max_at_T"], r["front_deviation_mean"], r["front_over_L"]) \
+        == (0.0446, 0.6, -0.0103, 3.85)
+    assert (r["verdict"], r["energy_ratio"], r["clumped_fraction"], r["groups"]) == ("degraded", 0.787, 0.2, "dam_break")

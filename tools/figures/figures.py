@@ -14,6 +14,7 @@ The code lives in one module per concept, re-exported here:
     figures_stability   stability maps, energy / disorder time series, dissipation-disorder plot,
                         the disorder figures' distributions
     figures_cost        cost of every configuration, MUSCL / first-order cost ratios
+    figures_dam_break   the dam break's surge front against the experiments, its row helpers
 
 ``F.DPI = 40`` sets the resolution every figure is saved at (it is figures_common.DPI).
 """
@@ -29,6 +30,8 @@ from figures_common import (BETA_COLORS, BETA_MARKERS, BETAS, ETA_COLORS, ETA_MA
                             groups, marker_of, num, read_csv, run_dir, sort_key, status_text, tagged,
                             write_csv)
 from figures_cost import cost, cost_per_particle_step, muscl_cost_ratios
+from figures_dam_break import (dam_break_configuration, dam_break_fronts, dam_break_label, dam_break_runs,
+                               dam_break_sort_key, front_series)
 from figures_jets import (case_of, final_axis_profile, jet_axis_pressure, jet_montage, jet_pressure,
                           last_picture)
 from figures_stability import (VERDICT_COLORS, case_title, cell_text, configuration, configuration_label,
@@ -54,7 +57,10 @@ __all__ = ["DPI",  # a property of the module, see _Figures
            "map_cells", "cell_text", "stability_map", "telling_runs", "stability_series",
            "dissipation_disorder_points", "dissipation_disorder", "disorder_distributions",
            # cost
-           "cost_per_particle_step", "muscl_cost_ratios", "cost"]
+           "cost_per_particle_step", "muscl_cost_ratios", "cost",
+           # dam break
+           "dam_break_runs", "dam_break_configuration", "dam_break_label", "dam_break_sort_key", "front_series",
+           "dam_break_fronts"]
 
 
 class _Figures(types.ModuleType):

@@ -33,6 +33,7 @@ from paper_checks import (FAILS, HOLDS, MUCH_LARGER, MUSCL_COST, ORDER_MARGIN, O
 from report_tables import (all_runs_table, cost_table, dps_of, eta_table, fe, fg, jet_rows, jets_table,  # noqa: E402
                            l2_of, l2_table, main_eta, md_table, metric_cell, orders_table, pareto_table,
                            poiseuille_index, stability_counts, stability_map_table)
+from report_dam_break import dam_break_section  # noqa: E402
 
 # the names report.py has always had, whichever module now holds them
 __all__ = ["FAILS", "HOLDS", "MUCH_LARGER", "MUSCL_COST", "ORDER_MARGIN", "ORDER_OF_MAGNITUDE", "SIMILAR", "UNCHECKED",
@@ -171,6 +172,7 @@ def write_report(rows, root, out_dir, meta=None):
     figs["stability_series"] = F.stability_series(rows, root, out_dir, THRESHOLDS)
     figs["dissipation_disorder"] = F.dissipation_disorder(rows, out_dir, THRESHOLDS)
     figs["disorder_distributions"] = F.disorder_distributions(rows, out_dir, THRESHOLDS)
+    figs["dam_break_front"] = F.dam_break_fronts(rows, root, out_dir)
     figs["cost"] = F.cost(rows, out_dir)
     figs["speed_vs_error"] = F.speed_vs_error(rows, out_dir)
     checks = paper_checks(rows, root)
@@ -279,6 +281,7 @@ def write_report(rows, root, out_dir, meta=None):
     L.append(jets_table(rows))
     L.append("")
     L += stability_section(rows, figs, out_dir)
+    L += dam_break_section(rows, figs["dam_break_front"], lambda path, alt: image(path, out_dir, alt))
     L.append("## Cost")
     L.append("")
     L.append(image(figs["cost"], out_dir, "cost"))

@@ -171,12 +171,17 @@ def pareto_table(rows):
 def all_runs_table(rows):
     body = []
     for r in rows:
-        metric = (metric_cell(r, "l2_error") if r.get("scene") == "poiseuille"
-                  else metric_cell(r, "max_pressure_nondim", ".4f"))
+        if r.get("scene") == "poiseuille":
+            metric = metric_cell(r, "l2_error")
+        elif r.get("scene") == "dam_break":
+            metric = metric_cell(r, "front_deviation_max", ".2%")
+        else:
+            metric = metric_cell(r, "max_pressure_nondim", ".4f")
         body.append([r.get("id"), r.get("groups") if isinstance(r.get("groups"), str) else " ".join(r.get("groups") or ()),
                      r.get("status") or "failed", metric, fg(r.get("time_reached"), ".4g"), r.get("steps") or "—",
                      fg(r.get("wall_seconds"), ".1f"), r.get("reason") or "—"])
-    return md_table(["run", "groups", "status", "L2 (Poiseuille) / max p at t_end (jets)", "time reached [s]",
+    return md_table(["run", "groups", "status", "L2 (Poiseuille) / max p at t_end (jets) / largest front deviation "
+                     "(dam break)", "time reached [s]",
                      "steps", "wall [s]", "reason"], body)
 
 

@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""The study's matrix of runs (tools/studies/study.py runs it): one spec a run (`spec`), the paper's
+Poiseuille and jet runs, the stability maps' configurations over the hard cases, the dam break's
+configurations, and `build_matrix`, the runs behind every figure of the report (smoke, quick, full).
+"""
+import math
+import os
+import sys
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tools/
+from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every tools/ group on sys.path
+
+
+def spec(scene, dp, beta, *, t_end, muscl=False, eta=3.0, c0=None, speed=None, cfl=None,
+         pictures=False, beta_stats=False, integrator=None, offset=None, snapshots=None, shifting=None, groups=()):
+    """One run of the matrix; `groups` tags the studies that use it. integrator/offset None: the
+    scene's default; snapshots: that many snapshots (and diagnostics rows) after t = 0; shifting None
+    or 'none': the paper's scheme (no --shifting flag, and the run's id as before)."""
+    return {"scene": scene, "dp": dp, "t_end": t_end, "beta": beta, "eta": eta, "muscl": muscl,
+            "integrator": integrator, "shifting": None if shifting == "none" else shifting, "c0": c0, "speed": speed, "offset": offset, "cfl": cfl,
+            "pictures": pictures, "beta_stats": beta_stats, "snapshots": snapshots, "groups": list(groups)}
+
+
+# ------------------------------------------------------------------ the paper's study matrix
+BETAS = ("c0", "zhang", "new")
+# The stability maps run every configuration over these integrators.
+STABILITY_INTEGRATORS = ("midpoint", "midpoint-split", "symplectic")
+STABILITY_ETAS = (0.1, 0.3, 1.0, 3.0, 10.0)
+# hard cases of the stability maps: name -> (jet_impact flags, t_end, dp or None for the map's);
+# the group of a run is "stab_<name>"
+HARD_CASES = {
+    "paper": ({"speed": 1.0, "c0": 20.0}, 0.3, None),               # the paper's jets, ten times longer
+    "mach": ({"speed": 5.0, "c0": 20.0}, 0.3, None),                # U/c0 = 0.25, the model's bound
+    "offset": ({"speed": 1.0, "c0": 20.0, "offset": 0.5}, 0.3, None),  # axes a quarter width apart
+    "long": ({"speed": 1.0, "c0": 20.0}, 1.0, None),                # to t = 1 s: two thin sheets
+    "mach_fine": ({"speed": 5.0, "c0": 20.0}, 0.3, 0.01),           # the issue's resolution
+}
+SHIFTING = "delta-plus"  # the --shifting form the maps set beside the paper's scheme
+STABILITY_SNAPSHOTS = 30  # diagnostics rows a run (the time series and degraded_at resolution)
+
+# The dam break (scenes/dam_break.py): every beta (zhang at eta 3 and 1) with MUSCL off and on,
+# shifting off and on, to the scene's end time T = t sqrt(2g/L) = 3.2 (L = 1 m), at its own
+# snapshot cadence (one each 0.2 in T: the front.csv rows the front's deviation is measured on)
+DAM_BREAK_BETAS = (("c0", 3.0), ("zhang", 3.0), ("zhang", 1.0), ("new", 3.0))
+DAM_BREAK_SHIFTINGS = (None, SHIFTING)
+DAM_BREAK_T_END = 3.2 / math.sqrt(2 * 9.81 / 1.0)  # the scene's default t_end [s]
+
+
+def dam_break_specs(dp, betas=DAM_BREAK_BETAS, muscls=(False, True), shiftings=DAM_BREAK_SHIFTINGS,
+                    t_end=DAM_BREAK_T_END):
+    """The dam-break runs (group dam_break): every (beta, eta) of `betas` x MUSCL x shifting."""
+    return [spec("dam_break", dp, beta, t_end=t_end, muscl=muscl, eta=eta, shifting=shifting, groups=["dam_break"])
+            for shifting in shiftings for muscl in muscls for beta, eta in betas]
+
+
+def stability_configurations(integrators=STABILITY_INTEGRATORS, etas=STABILITY_ETAS, muscls=(False, True),
+                             shiftings=(None,)):
+    """(beta, eta, muscl, integrator, shifting) of the stability maps: beta = c0, zhang over etas,
+    new; shifting None is the paper's scheme."""
+    betas = [("c0", 3.0)] + [("zhang", e) for e in etas] + [("new", 3.0)]
+    return [(b, e, m, i, sh) for sh in shiftings for i in integrators for m in muscls for b, e in betas]
+
+
+def stability_specs(dp, cases, configurations, snapshots=STABILITY_SNAPSHOTS):
+    """The runs of the stability maps: every configuration on every case of `cases`
+    (name -> configurations to run it with, None for all)."""
+    out = []
+    for case, only in cases.items():
+        flags, t_end, case_dp = HARD_CASES[case]
+        for beta, eta, muscl, integrator, shifting in (configurations if only is None else only):
+            out.append(spec("jet_impact", case_dp or dp, beta, t_end=t_end, muscl=muscl, eta=eta, integrator=integrator,
+                            shifting=shifting, snapshots=snapshots, groups=[f"stab_{case}"], **flags))
+    return out
+
+
+def build_matrix(mode="quick"):
+    """The runs behind every figure of the report. quick: coarse resolutions and short jets
+    (minutes on 2 cores); full: the paper's resolutions (dp down to H/200, jets at 0.005 m).
+    The dam break: dp = L/20 in quick (~1800 particles, seconds a run), L/40 in full."""
+    p_t, jet_t = 1.0, 0.03
+    if mode == "smoke":  # a handful of tiny runs for the test suite: every figure, seconds each
+        p_dps, jet_dp, stab_dp = (0.04,), 0.04, 0.04
+        etas = ()
+        p_t, jet_t = 0.1, 0.01
+        configs = stability_configurations(integrators=("midpoint",), etas=(0.1,), muscls=(False,),
+                                           shiftings=(None, SHIFTING))
+        stab_cases = {"mach": None}
+        # two first-order runs, shifting off, to T = 1.2: the dam-break table, statement and figure have rows
+        dam_break = dam_break_specs(0.05, betas=(("c0", 3.0), ("new", 3.0)), muscls=(False,), shiftings=(None,),
+                                    t_end=DAM_BREAK_T_END * 1.2 / 3.2)
+    elif mode == "quick":
+        p_dps, jet_dp, stab_dp = (0.04, 0.02, 0.01), 0.02, 0.02
+        etas = (0.1, 1.0, 10.0)
+        # a slice: c0, zhang 0.1 and 3, new, first order and MUSCL, midpoint, on the paper's
+        # jets and at U/c0 = 0.25
+        configs = stability_configurations(integrators=("midpoint",), etas=(0.1, 3.0))
+        # particle shifting on beside off, at U/c0 = 0.25
+        stab_cases = {"paper": None, "mach": configs + stability_configurations(
+            integrators=("midpoint",), etas=(0.1, 3.0), shiftings=(SHIFTING,))}
+        dam_break = dam_break_specs(0.05)
+    elif mode == "full":
+        # the maps at dp = 0.02 (every configuration on every case, ~25 min of the 2 workers);
+        # dp = 0.01 (a run to 0.3 s is ~30 s on a shared core) only for the midpoint
+        # configurations at U/c0 = 0.25, the resolution of the issue's figures
+        p_dps, jet_dp, stab_dp = (0.04, 0.02, 0.01, 0.005), 0.005, 0.02
+        etas = (0.1, 1.0, 10.0)
+        # particle shifting on beside off for the midpoint configurations, on every case
+        configs = stability_configurations() + stability_configurations(integrators=("midpoint",),
+                                                                        shiftings=(SHIFTING,))
+        stab_cases = {"paper": None, "mach": None, "offset": None, "long": None,
+                      "mach_fine": stability_configurations(integrators=("midpoint",), shiftings=(None, SHIFTING))}
+        dam_break = dam_break_specs(0.025)
+    else:
+        raise ValueError(f"unknown matrix {mode!r}")
+    profile_dp = min(p_dps) if mode != "full" else 0.01  # the paper's figures use dp = 0.01
+    specs = []
+    for dp in p_dps:
+        for muscl in (False, True):
+            for beta in BETAS:
+                groups = ["convergence", "cost", "speed_error"]
+                if dp == profile_dp:
+                    groups.append("profiles")
+                specs.append(spec("poiseuille", dp, beta, t_end=p_t, muscl=muscl, beta_stats=beta != "c0",
+                                  groups=groups))
+            for eta in etas:
+                specs.append(spec("poiseuille", dp, "zhang", t_end=p_t, muscl=muscl, eta=eta,
+                                  groups=["eta", "speed_error"]))
+    for muscl in (False, True):
+        for beta in BETAS:
+            specs.append(spec("jet_impact", jet_dp, beta, t_end=jet_t, muscl=muscl, pictures=True,
+                              groups=["jets", "cost"]))
+    specs += stability_specs(stab_dp, stab_cases, configs,
+                             snapshots=10 if mode == "smoke" else STABILITY_SNAPSHOTS)
+    if mode == "smoke":  # one short run each, so that every map column has a cell
+        specs = [s for s in specs if not s["groups"][0].startswith("stab_")] + \
+            [dict(s, t_end=0.02) for s in specs if s["groups"][0].startswith("stab_")]
+    return specs + dam_break
+
+
+if __name__ == "__main__":
+    from script_help import module_help
+    module_help(__doc__, "tools/studies/study.py imports it")
