@@ -42,7 +42,7 @@ FAST_TESTS = (
     "tests/test_pair_rates.py", "tests/test_gradients.py", "tests/test_boundary.py",
     "tests/test_golden_jets.py", "tests/test_golden_poiseuille.py", "tests/test_poiseuille.py",
     "tests/test_jet_impact.py", "tests/test_baseline.py", "tests/test_verlet_lists.py", "tests/test_neighbour_list.py",
-    "tests/test_shifting.py",
+    "tests/test_shifting.py", "tests/test_gravity_walls.py", "tests/test_dam_break.py",
 )
 
 
@@ -164,6 +164,18 @@ MUTATIONS = (
     M("lists: displacement since the build not measured",
       "ti.atomic_max(self.max_displacement2[None], self.pairs.displacement2(i))",
       "ti.atomic_max(self.max_displacement2[None], 0.0)"),
+    # water under gravity meeting a wall (the dam break)
+    M("walls: free slip mirrors the tangential velocity too", "v_w = v_f - 2.0 * (v_f - v_wall).dot(n) * n",
+      "v_w = 2.0 * v_wall - v_f"),
+    M("walls: the wall pairs keep the scheme's beta", "return ti.select(is_wall, c0, beta)", "return beta"),
+    M("hydrostatic jump: its sign", "return p_r + rho0 * g.dot(r_ij)", "return p_r - rho0 * g.dot(r_ij)"),
+    M("diagnostics: gravity's potential energy with the wrong sign",
+      "per_mass = per_mass - np.asarray(position, dtype=np.float64) @ np.asarray(force, dtype=np.float64)",
+      "per_mass = per_mass + np.asarray(position, dtype=np.float64) @ np.asarray(force, dtype=np.float64)"),
+    M("dam break: no hydrostatic initial pressure", "rho[: len(fluid)] += self.rho0 * g * (H - fluid[:, 1]) / args.c0 ** 2",
+      "rho[: len(fluid)] += 0.0 * g * (H - fluid[:, 1]) / args.c0 ** 2"),
+    M("dam break: the front counts a lone splash", "def farthest_with_neighbours(pos, along, dp, neighbours=2, radius=1.5):",
+      "def farthest_with_neighbours(pos, along, dp, neighbours=0, radius=1.5):"),
     # figures of merit
     M("Poiseuille: L2 as mean |error|", '"l2_error": float(np.sqrt(np.mean(err ** 2)))',
       '"l2_error": float(np.mean(np.abs(err)))'),
