@@ -96,10 +96,15 @@ def test_density_band_guard():
     from taichi_sph.engine.solver import DENSITY_OUT_OF_BAND, OK, Solver
     x = np.array([[0.0, 0.0], [0.05, 0.0], [0.0, 0.05]])
     results = {}
+    solver = None  # one compilation: density_band is a run-time value, each case a restart
     for ratio, band in ((1.4, 0.5), (1.6, 0.5), (0.55, 0.5), (0.45, 0.5), (1.25, 0.2)):
         cfg = SolverConfig(dp=0.05, c0=10.0, rho0=RHO0, domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0),
                            density_band=band)
-        solver = Solver(cfg, x, np.zeros((3, 2)), np.full(3, ratio * RHO0), np.full(3, FLUID))
+        state = (x, np.zeros((3, 2)), np.full(3, ratio * RHO0), np.full(3, FLUID))
+        if solver is None:
+            solver = Solver(cfg, *state)
+        else:
+            solver.restart(cfg, *state)
         results[ratio, band] = solver.initialize()
     assert results[1.4, 0.5] == (OK, None) and results[0.55, 0.5] == (OK, None)
     for key in ((1.6, 0.5), (0.45, 0.5), (1.25, 0.2)):

@@ -101,13 +101,18 @@ def test_statistics_count_the_pairs_within_the_support_only(muscl):
     supports apart is such a candidate (skin 0.5 dp = 0.125 support); one 0.95 apart a pair."""
     from taichi_sph.physics.kernel import SUPPORT_FACTOR
     from taichi_sph.engine.solver import Solver
+    s = None  # one compilation, restarted for the second pair (Solver.restart: a new solver's state)
     for gap, expected in ((1.05, 0), (0.95, 1)):
         cfg = SolverConfig(dp=0.1, c0=10.0, beta="zhang", domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0),
                            collect_beta_stats=True, muscl=muscl)
         support = SUPPORT_FACTOR * cfg.h
         assert cfg.neighbour_skin * cfg.dp > 0.05 * support
         x = np.array([[0.0, 0.0], [gap * support, 0.0]])
-        s = Solver(cfg, x, np.array([[1.0, 0.0], [-1.0, 0.0]]), np.full(2, 1000.0), np.full(2, FLUID))
+        state = (x, np.array([[1.0, 0.0], [-1.0, 0.0]]), np.full(2, 1000.0), np.full(2, FLUID))
+        if s is None:
+            s = Solver(cfg, *state)
+        else:
+            s.restart(cfg, *state)
         s.initialize()
         np.testing.assert_array_equal(s.beta_statistics()["count"], [expected, expected])
 
@@ -125,20 +130,25 @@ def test_advance_records_its_last_step_alone(integrator):
     v = rng.standard_normal((64, 2))
     cfg = SolverConfig(dp=0.1, c0=10.0, beta="zhang", eta=1.0, domain_lo=(-2.0, -2.0), domain_hi=(3.0, 3.0),
                        collect_beta_stats=True, integrator=integrator)
-    solvers = [Solver(cfg, x, v, np.full(64, 1000.0), np.full(64, FLUID)) for _ in range(2)]
-    every, last_only = solvers
-    every._record_beta_next = lambda record, f=every._record_beta_next: f(True)
+    # one solver (one compilation): the run recording every step, then, restarted (Solver.restart:
+    # bitwise a new solver's run), the run as advance() records it
+    s = Solver(cfg, x, v, np.full(64, 1000.0), np.full(64, FLUID))
+    record_next = s._record_beta_next
     flags = []
-    last_only._record_beta_next = lambda record, f=last_only._record_beta_next: (flags.append(record), f(record))
-    out = {}
-    for s in solvers:
+    out = []
+    for every in (True, False):
+        if every:
+            s._record_beta_next = lambda record: record_next(True)
+        else:
+            s.restart(cfg, x, v, np.full(64, 1000.0), np.full(64, FLUID))
+            s._record_beta_next = lambda record: (flags.append(record), record_next(record))
         s.initialize()
         flags.clear()
         assert s.advance(0.02)[0] == 0
         order = np.argsort(s.particles.pid.to_numpy())
-        out[id(s)] = (s.particles.x.to_numpy()[order], {k: a[order] for k, a in s.beta_statistics().items()})
+        out.append((s.particles.x.to_numpy()[order], {k: a[order] for k, a in s.beta_statistics().items()}))
     assert len(flags) >= 5 and flags == [False] * (len(flags) - 1) + [True]
-    (x_every, st_every), (x_last, st_last) = out[id(every)], out[id(last_only)]
+    (x_every, st_every), (x_last, st_last) = out
     np.testing.assert_allclose(x_every, x_last, rtol=0, atol=1e-15)
     assert np.sum(st_last["count"]) > 64 and np.ptp(st_last["mean"]) > 0.1  # pairs were recorded, not all alike
     for k in st_every:

@@ -21,16 +21,26 @@ def lattice(n=20, dp=DP):
     return np.column_stack([gx.ravel(), gy.ravel()])
 
 
+_SOLVERS = {}  # one solver (one compilation) per particle count, restarted for each set of that count
+
+
 def probe(x, v=None, rho=None):
-    """Solver over the set, binned and listed as at a snapshot; the probe's figures and arrays."""
+    """Solver over the set, binned and listed as at a snapshot; the probe's figures and arrays.
+    A set of a count probed before restarts that solver (Solver.restart: bitwise a new solver's
+    state, tests/test_warm_runs.py), so its kernels and the probe's are compiled once."""
     from taichi_sph.engine.solver import Solver
     n = len(x)
     v = np.zeros((n, 2)) if v is None else v
     rho = np.full(n, RHO0) if rho is None else rho
     cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, domain_lo=(-0.2, -0.2), domain_hi=(0.5, 0.5))
-    solver = Solver(cfg, x, v, rho, np.full(n, FLUID))
+    kind = np.full(n, FLUID)
+    solver = _SOLVERS.get(n)
+    if solver is None:
+        solver = _SOLVERS[n] = Solver(cfg, x, v, rho, kind)
+    else:
+        solver.restart(cfg, x, v, rho, kind)
     solver._start_stage(0.0, True)  # bin and list as a step does, moving nothing (no rates: no NaN)
-    fields = D.NeighbourhoodProbe(solver).measure()
+    fields = D.NeighbourhoodProbe.of(solver).measure()
     kind = solver.particles.kind.to_numpy()
     position = solver.particles.x.to_numpy()
     return D.snapshot_figures(fields, kind == FLUID, DP, P_REF, position), fields, solver
