@@ -1,4 +1,4 @@
-"""The GPU code path on Vulkan (Mesa's software driver in CI): both scenes agree with the CPU."""
+"""The GPU code path on Vulkan (Mesa's software driver in CI): every scene agrees with the CPU."""
 import json
 
 import h5py
@@ -43,3 +43,16 @@ def test_jet_vulkan_matches_cpu_f32(tmp_path):
     assert abs(s_v["peak_pressure_nondim"] - s_c["peak_pressure_nondim"]) < 1e-3
     v, c = _last_snapshot(out_v), _last_snapshot(out_c)
     assert np.max(np.abs(v["pressure"] - c["pressure"])) < 1e-2 * s_c["pressure_reference"]
+
+
+def test_dam_break_vulkan_matches_cpu_f64(tmp_path):
+    """Gravity, free-slip walls with their normals, the hydrostatic jump and the wall pairs' beta
+    on the GPU code path: the same front and the same field as the CPU's after 0.05 s."""
+    argv = ("--dp", "0.1", "--t-end", "0.05", "--snapshot-every", "0.025")
+    out_v, s_v = _run(tmp_path, "dam_break", "vulkan", *argv)
+    out_c, s_c = _run(tmp_path, "dam_break", "cpu", *argv)
+    assert s_v["steps"] == s_c["steps"]
+    assert abs(s_v["front_over_L"] - s_c["front_over_L"]) < 1e-9
+    v, c = _last_snapshot(out_v), _last_snapshot(out_c)
+    np.testing.assert_allclose(v["velocity"], c["velocity"], atol=1e-9)
+    np.testing.assert_allclose(v["pressure"], c["pressure"], atol=1e-6 * s_c["pressure_reference"])
