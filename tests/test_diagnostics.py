@@ -192,7 +192,7 @@ def test_the_demo_opens_holes_along_its_contact_plane(tmp_path):
     assert proc.returncode == 0, proc.stderr
     rows = np.genfromtxt(out / "diagnostics.csv", delimiter=",", names=True)
     assert len(rows) == 2
-    assert rows["void_fraction"][0] == 0.0 and rows["contact_gap"][-1] > 1.3
+    assert rows["void_fraction"][0] == 0.0 and rows["contact_gap_over_dp"][-1] > 1.3
     # 8.5 dp^2 of holes of 13400 particles when measured: at least 3 dp^2
     assert 3.0 / 13400 < rows["void_fraction"][-1] < 0.01
 
@@ -208,7 +208,8 @@ def test_diagnostics_csv_is_appended_a_row_a_snapshot_and_started_afresh(tmp_pat
     diag.record(data, 0.0, 0)
     path = tmp_path / "diagnostics.csv"
     lines = path.read_text().splitlines()
-    assert lines[0] == ",".join(D.COLUMNS) and len(lines) == 2
+    assert lines[0] == ",".join(D.CSV_HEADER.get(c, c) for c in D.COLUMNS) and len(lines) == 2
+    assert lines[0].startswith("time_s,step,energy_ratio,min_neighbour_distance_over_dp,")
     path.write_text(lines[0] + "\nkept as written\n")  # a rewrite of the whole file would drop this line
     diag.record(data, 0.5, 10)
     lines = path.read_text().splitlines()

@@ -138,9 +138,9 @@ def test_diagnostics_of_every_snapshot(coarse):
     rows = np.genfromtxt(out / "diagnostics.csv", delimiter=",", names=True)
     assert len(rows) == s["snapshots"] == 7
     first = rows[0]
-    assert first["energy_ratio"] == 1.0 and first["contact_gap"] == pytest.approx(1.0)
-    assert first["min_neighbour_distance"] == pytest.approx(1.0) and first["clumped_fraction"] == 0
-    assert first["pressure_noise"] == 0 and first["tension_fraction"] == 0
+    assert first["energy_ratio"] == 1.0 and first["contact_gap_over_dp"] == pytest.approx(1.0)
+    assert first["min_neighbour_distance_over_dp"] == pytest.approx(1.0) and first["clumped_fraction"] == 0
+    assert first["pressure_noise_over_p_ref"] == 0 and first["tension_fraction"] == 0
     assert np.all(np.diff(rows["energy_ratio"]) < 0) and rows["energy_ratio"][-1] > 0.9
     d = s["diagnostics"]
     n = s["fluid_particles"]

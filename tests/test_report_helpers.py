@@ -155,7 +155,7 @@ def _stab_row(root, case, beta, muscl, verdict, clumped, energy, eta=3.0, integr
     r.update(verdict=verdict, degraded_at=0.1 if verdict == "degraded" else None, clumped_fraction=clumped,
              clumped_fraction_max=clumped, energy_ratio=energy, void_fraction_max=0.0, pressure_noise_max=0.01)
     t = np.linspace(0.0, r["time_reached"], 4)
-    _write_csv(os.path.join(root, rid, "diagnostics.csv"), ["time", "step", "energy_ratio", "clumped_fraction"],
+    _write_csv(os.path.join(root, rid, "diagnostics.csv"), ["time_s", "step", "energy_ratio", "clumped_fraction"],
                [(tt, k, 1 - (1 - energy) * tt / t[-1], clumped * tt / t[-1]) for k, tt in enumerate(t)])
     return r
 

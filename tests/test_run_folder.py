@@ -113,12 +113,13 @@ def test_make_clean_keeps_the_results_and_make_test_shows_skip_reasons():
     assert "-rs" in recipes["test"].split()
 
 
-UNITS = ("_s", "_m", "_m_per_s", "_over_umax", "_over_rho0_c0_U")  # a header names its unit, or is a count or a ratio
-COUNTS = ("step", "pairs")
+UNITS = ("_s", "_m", "_m_per_s", "_over_umax", "_over_rho0_c0_U", "_over_dp", "_over_p_ref", "_over_L", "_over_H",
+         "_ratio", "_fraction", "_residual", "_experiment")  # a header names its unit, or is a count or a ratio
+COUNTS = ("step", "pairs", "T")  # T: the dam break's nondimensional time t sqrt(2g/L)
 
 
 def test_every_scene_csv_header_names_its_unit(tmp_path):
-    """The CSVs a scene run writes (not diagnostics.csv: its columns are ratios, docs/stability.md)."""
+    """Every CSV a scene run writes, diagnostics.csv included."""
     import csv
     out = tmp_path / "p"
     r = subprocess.run([sys.executable, "scenes/poiseuille.py", "--dp", "0.04", "--t-end", "0.01", "--beta-stats",
@@ -128,7 +129,12 @@ def test_every_scene_csv_header_names_its_unit(tmp_path):
     r = subprocess.run([sys.executable, "scenes/jet_impact.py", "--dp", "0.04", "--t-end", "0.002", "--no-pictures",
                         "--quiet", "--out", str(j)], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    for path in (out / "error_profile.csv", out / "beta_profile.csv", j / "axis_pressure.csv"):
+    d = tmp_path / "d"
+    r = subprocess.run([sys.executable, "scenes/dam_break.py", "--dp", "0.1", "--t-end", "0.02", "--no-pictures",
+                        "--quiet", "--out", str(d)], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for path in (out / "error_profile.csv", out / "beta_profile.csv", j / "axis_pressure.csv", out / "diagnostics.csv",
+                 j / "diagnostics.csv", d / "front.csv", d / "diagnostics.csv"):
         with open(path) as f:
             header = next(csv.reader(f))
         for name in header:

@@ -6,7 +6,9 @@ built at the last step's mid-step positions and covers the whole kernel support,
 the 1.5 dp the nearest-neighbour figures need; nothing is re-binned, so the state and the
 round-off of later steps are untouched). It writes per-particle figures; the host reduces them,
 and computes the energy and the voids (voids.py), in f64 from the snapshot's arrays. Columns of
-diagnostics.csv, one row a snapshot, appended as it is taken:
+diagnostics.csv, one row a snapshot, appended as it is taken (its header names each column's unit,
+CSV_HEADER: time_s, min_neighbour_distance_over_dp, pressure_noise_over_p_ref, min_pressure_over_p_ref,
+contact_gap_over_dp; the others are ratios, fractions or the step count):
 
   energy_ratio            E/E0, E = sum over fluid of m (|v|^2/2 + e(rho)), e the elastic
                           energy of the linear EOS per unit mass (elastic_energy), plus m g y
@@ -46,6 +48,10 @@ FIT_RIDGE = 1e-6            # of sum w on the fit's diagonal (its moments are ~0
 THRESHOLDS = {"clumped_fraction": 0.05, "void_fraction": 0.01, "pressure_noise": 0.05}
 COLUMNS = ("time", "step", "energy_ratio", "min_neighbour_distance", "clumped_fraction", "void_fraction",
            "pressure_noise", "tension_fraction", "min_pressure", "contact_gap", "energy_balance_residual")
+# diagnostics.csv's header: each column with its unit (a ratio or a fraction is named so, and needs none)
+CSV_HEADER = {"time": "time_s", "min_neighbour_distance": "min_neighbour_distance_over_dp",
+              "pressure_noise": "pressure_noise_over_p_ref", "min_pressure": "min_pressure_over_p_ref",
+              "contact_gap": "contact_gap_over_dp"}
 # summary: the extreme over the run of each column, in the direction that means worse
 RUN_EXTREMES = {"energy_ratio": "min", "min_neighbour_distance": "min", "clumped_fraction": "max",
                 "void_fraction": "max", "pressure_noise": "max", "tension_fraction": "max",
@@ -294,7 +300,7 @@ class RunDiagnostics:
             row["energy_balance_residual"] = (e - self.e0) / (self.dissipation * time)
         row["time"], row["step"] = float(time), int(step)
         self.rows.append(row)
-        io.append_csv(self.path, list(COLUMNS), [[row[c]] for c in COLUMNS])
+        io.append_csv(self.path, [CSV_HEADER.get(c, c) for c in COLUMNS], [[row[c]] for c in COLUMNS])
         return row
 
     def summary(self, status):

@@ -201,10 +201,11 @@ def stability_series(rows, root, out_dir, thresholds=None):
         style = dict(color=color_of(c[0], c[1]), ls="-" if c[2] else "--", marker=marker_of(c[0], c[1]), ms=3,
                      mfc="none" if c[4] != "none" else color_of(c[0], c[1]), lw=2.2 if c[4] != "none" else 1.2,
                      label=f"{configuration_label(c)} ({verdict_of(r)})")
-        axes[0].plot(d["time"], d["energy_ratio"], **style)
-        axes[1].plot(d["time"], 100 * d["clumped_fraction"], **style)
+        time = d["time_s"] if "time_s" in d else d["time"]  # the header of runs written before units
+        axes[0].plot(time, d["energy_ratio"], **style)
+        axes[1].plot(time, 100 * d["clumped_fraction"], **style)
         data += [(case, configuration_label(c), t, e, f) for t, e, f in
-                 zip(d["time"], d["energy_ratio"], d["clumped_fraction"])]
+                 zip(time, d["energy_ratio"], d["clumped_fraction"])]
     if not data:
         plt.close(fig)
         return None
