@@ -259,7 +259,7 @@ def test_csv_of_montage_and_stability(fake_study):
     with open(os.path.join(out, "stability_map.csv")) as f:
         stab = {(d["case"], d["configuration"]): d for d in csv.DictReader(f)}
     assert stab[("mach", "zhang η=0.1 FO midpoint")]["verdict"] == "unstable"
-    assert float(stab[("mach", "zhang η=0.1 FO midpoint")]["time_reached"]) == pytest.approx(0.011)
+    assert float(stab[("mach", "zhang η=0.1 FO midpoint")]["time_reached_s"]) == pytest.approx(0.011)
     assert stab[("mach", "new FO midpoint-split")]["verdict"] == "failed"
     assert float(stab[("mach", "zhang η=1 FO midpoint")]["clumped_fraction"]) == pytest.approx(0.2)
     assert stab[("paper", "c0 FO midpoint")]["verdict"] == "clean"
@@ -290,3 +290,17 @@ def test_figures_without_data_return_none(tmp_path):
     md = open(path).read()
     assert "no data for this figure" in md
     assert all(c["verdict"] == report.UNCHECKED for c in checks)
+
+
+def test_figure_csv_headers_name_their_units(fake_study):
+    """Every column of a figure's CSV that has a unit says it (UNIT_NAMES), none by its bare name."""
+    from figures_common import UNIT_NAMES
+    rows, root, out, _, _ = fake_study
+    seen = set()
+    for name in os.listdir(out):
+        if name.endswith(".csv"):
+            with open(os.path.join(out, name)) as f:
+                header = next(csv.reader(f))
+            assert not set(header) & set(UNIT_NAMES), (name, set(header) & set(UNIT_NAMES))
+            seen |= set(header)
+    assert {"dp_m", "y_m", "time_s"} <= seen

@@ -142,13 +142,22 @@ def _cell(v):
     return v
 
 
+# the figure CSVs' columns that carry a unit, under the name that says it (the others are labels, counts,
+# ratios or quantities over a reference, named so)
+UNIT_NAMES = {"dp": "dp_m", "y": "y_m", "x": "x_m", "time": "time_s", "t_end": "t_end_s",
+              "time_reached": "time_reached_s", "degraded_at": "degraded_at_s", "speed": "speed_m_per_s",
+              "c0": "c0_m_per_s", "beta_min": "beta_min_m_per_s", "beta_max": "beta_max_m_per_s",
+              "beta_mean": "beta_mean_m_per_s", "p_nondim": "p_over_rho0_c0_U"}
+
+
 def save_figure(fig, out_dir, name, header, data):
-    """Saves fig as out_dir/name.png (at DPI, read at call time) and the plotted data as name.csv."""
+    """Saves fig as out_dir/name.png (at DPI, read at call time) and the plotted data as name.csv
+    (its header's names with their units, UNIT_NAMES)."""
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, name + ".png")
     fig.savefig(path, dpi=DPI, bbox_inches="tight")
     plt.close(fig)
-    write_csv(os.path.join(out_dir, name + ".csv"), header, data)
+    write_csv(os.path.join(out_dir, name + ".csv"), [UNIT_NAMES.get(h, h) for h in header], data)
     return path
 
 
