@@ -153,7 +153,10 @@ class DamBreak:
             # splashes may rise above the walls: the guard's region is twice as high again
             domain_lo=(-t - dp, -t - dp), domain_hi=(tank + t + dp, 2.0 * wall_top))
         self.p_ref = self.rho0 * g * H  # the hydrostatic pressure at the floor
-        self.conservative_body_force = (0.0, -g)  # gravity: the diagnostics' energy counts m g y
+        self.conservative_body_force = (0.0, -g)  # gravity: the diagnostics' energy counts m g (y - y0)
+        # y0: the centre of the water at rest, spread over the tank; E/E0 is then the share kept of
+        # the energy the collapse can lose (0 once all of it is at rest)
+        self.potential_datum = (0.0, 0.5 * H * L / tank)
         self.dp, self.tank_length = dp, tank
         self.experiments = experimental_fronts()
         self.history = []  # (T, Z, height/H, deviation from the nearer experiment) a snapshot

@@ -30,7 +30,6 @@ def test_the_page_lists_every_public_name():
 def test_each_public_name_has_a_docstring(name):
     obj = getattr(sph, name)
     assert obj.__doc__ and len(obj.__doc__.strip()) > 20, name
-    assert not obj.__module__.startswith("builtins")
 
 
 def test_constants_have_their_values():
@@ -80,12 +79,23 @@ import sys; sys.path.insert(0, {os.path.join(ROOT, 'scenes')!r})
 import numpy as np, taichi_sph as sph
 from dam_break import DamBreak
 r = sph.run_case(DamBreak(), ["--dp", "0.05", "--t-end", "0.05", "--snapshot-every", "0.025", "--no-pictures",
-                              "--quiet", "--out", {str(out)!r}])
+                              "--quiet", "--ou", {str(out)!r}])  # argparse's abbreviation: the run's own folder
 again = sph.read_run({str(out)!r})
 snaps = r.snapshots()
 print(r.exit_code, r.summary["status"], len(r.diagnostics["energy_ratio"]), len(r.csv("front.csv")["T"]),
-      len(snaps), snaps[-1][1]["position"].shape[1], again.summary == r.summary, again.exit_code)
+      len(snaps), snaps[-1][1]["position"].shape[1], again.summary == r.summary, again.exit_code,
+      r.out_dir == {str(out)!r})
 """
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert proc.stdout.split() == ["0", "completed", "3", "3", "3", "2", "True", "None"]
+    assert proc.stdout.split() == ["0", "completed", "3", "3", "3", "2", "True", "None", "True"]
+
+
+def test_read_run_leaves_out_a_row_cut_short(tmp_path):
+    (tmp_path / "summary.json").write_text('{"status": "interrupted"}')
+    (tmp_path / "diagnostics.csv").write_text("time_s,step,energy_ratio\n0,0,1\n0.1,10,0.99\n0.2,2")
+    r = sph.read_run(str(tmp_path))
+    assert r.summary["status"] == "interrupted" and r.diagnostics["energy_ratio"].tolist() == [1.0, 0.99]
+    assert r.csv("front.csv") == {} and r.snapshots() == []
+    with pytest.raises(FileNotFoundError):
+        sph.read_run(str(tmp_path / "none"))

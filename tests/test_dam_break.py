@@ -51,7 +51,7 @@ def test_front_follows_the_experiments(coarse_run):
 
 def test_the_walls_hold_the_water(coarse_run):
     """No fluid particle past the first row of wall particles (dp/2 inside the wall line) at the
-    end (beta = new; wall_beta c0; with wall_beta scheme some do at finer dp, docs/scheme.md §7)."""
+    end (beta = new; wall_beta c0; with wall_beta scheme some do, docs/scheme.md §7)."""
     out, s = coarse_run
     import h5py
     with h5py.File(out / "particles.h5", "r") as f:
@@ -62,13 +62,14 @@ def test_the_walls_hold_the_water(coarse_run):
 
 
 def test_energy_counts_gravity(coarse_run):
-    """E/E0 with the potential energy m g y: the collapse converts it into kinetic energy and loses
-    some to the scheme, so the ratio is below 1 but most is kept (0.91 at this resolution)."""
+    """E/E0 with the potential energy m g (y - y0), y0 = 0.25 m the centre of the water at rest
+    spread over the tank (0.5 m deep): the collapse converts it into kinetic energy and loses some
+    to the scheme (0.88 kept at this resolution, measured)."""
     _, s = coarse_run
     d = s["diagnostics"]
-    # m g y over 800 particles of 2.5 kg with mean height H/2 = 1 m, and a little elastic energy
-    assert d["energy_initial"] == pytest.approx(RHO0 * 0.05 ** 2 * 800 * G * 1.0, rel=0.01)
-    assert 0.8 < d["energy_ratio"] < 0.97
+    # m g (y - y0) over 800 particles of 2.5 kg with mean height H/2 = 1 m, and a little elastic energy
+    assert d["energy_initial"] == pytest.approx(RHO0 * 0.05 ** 2 * 800 * G * 0.75, rel=0.01)
+    assert 0.75 < d["energy_ratio"] < 0.95
 
 
 @pytest.mark.parametrize("beta", ["new", "zhang", "c0"])

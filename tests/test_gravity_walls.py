@@ -82,3 +82,6 @@ def test_energy_counts_the_potential_of_the_body_force():
     assert diagnostics.energy(v, rho, 2.0, 1000.0, 10.0) == pytest.approx(kinetic)
     # gravity (0, -9.81): m g y = 2 * 9.81 * (1 + 3)
     assert diagnostics.energy(v, rho, 2.0, 1000.0, 10.0, x, (0.0, -9.81)) == pytest.approx(kinetic + 2 * 9.81 * 4)
+    # from a datum at y = 0.5: m g ((1 - 0.5) + (3 - 0.5)); x of the datum does not count under vertical gravity
+    assert diagnostics.energy(v, rho, 2.0, 1000.0, 10.0, x, (0.0, -9.81), (7.0, 0.5)) == pytest.approx(
+        kinetic + 2 * 9.81 * 3)

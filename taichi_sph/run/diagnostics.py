@@ -11,8 +11,9 @@ CSV_HEADER: time_s, min_neighbour_distance_over_dp, pressure_noise_over_p_ref, m
 contact_gap_over_dp; the others are ratios, fractions or the step count):
 
   energy_ratio            E/E0, E = sum over fluid of m (|v|^2/2 + e(rho)), e the elastic
-                          energy of the linear EOS per unit mass (elastic_energy), plus m g y
-                          under gravity (the scene's conservative_body_force); E0 at t = 0
+                          energy of the linear EOS per unit mass (elastic_energy), plus
+                          m g (y - y_datum) under gravity (the scene's conservative_body_force
+                          and potential_datum); E0 at t = 0
   min_neighbour_distance  the closest pair involving a fluid particle, over dp
   clumped_fraction        fluid particles whose nearest neighbour is closer than CLUMP_DISTANCE dp
   void_fraction           area of the holes the particles enclose (each covering a disc of 0.75 dp,
@@ -72,13 +73,16 @@ def elastic_energy(rho, rho0, c0):
     return c0 * c0 * np.where(small, series, closed)
 
 
-def energy(velocity, density, mass, rho0, c0, position=None, force=None):
-    """E = sum m (|v|^2/2 + e(rho) - f.r) over the particles given, in f64; the potential
-    energy -m f.r of a conservative body force f (gravity: m g y) only when both are given."""
+def energy(velocity, density, mass, rho0, c0, position=None, force=None, datum=(0.0, 0.0)):
+    """E = sum m (|v|^2/2 + e(rho) - f.(r - r_datum)) over the particles given, in f64; the
+    potential energy of a conservative body force f (gravity: m g (y - y_datum)) only when the
+    positions and f are given. The datum is where the potential is 0: a scene puts it where its
+    water ends at rest, so that E/E0 is the share of the energy it can lose still kept."""
     v = np.asarray(velocity, dtype=np.float64)
     per_mass = 0.5 * np.sum(v * v, axis=1) + elastic_energy(density, rho0, c0)
     if force is not None and position is not None:
-        per_mass = per_mass - np.asarray(position, dtype=np.float64) @ np.asarray(force, dtype=np.float64)
+        r = np.asarray(position, dtype=np.float64) - np.asarray(datum, dtype=np.float64)
+        per_mass = per_mass - r @ np.asarray(force, dtype=np.float64)
     return float(mass * np.sum(per_mass))
 
 
@@ -271,7 +275,8 @@ class RunDiagnostics:
     (data) -> contact_gap for scenes with a contact plane; `dissipation` the rate [W per unit
     depth] at which a steady scene's physics dissipates (and its forcing supplies) energy."""
 
-    def __init__(self, solver, out_dir, p_ref, contact=None, dissipation=None, potential_force=None):
+    def __init__(self, solver, out_dir, p_ref, contact=None, dissipation=None, potential_force=None,
+                 potential_datum=(0.0, 0.0)):
         self.probe = NeighbourhoodProbe.of(solver)
         self.solver = solver
         self.path = os.path.join(out_dir, "diagnostics.csv")
@@ -279,6 +284,7 @@ class RunDiagnostics:
         self.contact = contact
         self.dissipation = dissipation
         self.potential_force = potential_force  # a conservative body force (gravity) or None
+        self.potential_datum = potential_datum  # where its potential is 0
         self.rows = []
         self.e0 = None
         if os.path.exists(self.path):  # an earlier run's file (simulation.py clears the folder first anyway)
@@ -290,7 +296,7 @@ class RunDiagnostics:
         cfg = self.solver.cfg
         row = snapshot_figures(fields, fluid, cfg.dp, self.p_ref, data["position"])
         e = energy(data["velocity"][fluid], data["density"][fluid], cfg.mass, cfg.rho0, cfg.c0,
-                   data["position"][fluid], self.potential_force)
+                   data["position"][fluid], self.potential_force, self.potential_datum)
         if self.e0 is None:
             self.e0 = e
         row["energy_ratio"] = e / self.e0 if self.e0 > 0 else math.nan

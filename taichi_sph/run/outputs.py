@@ -33,10 +33,9 @@ _SCENE_FILES = []  # the files the scenes declare (scene.output_files), as regis
 
 
 def register_scene_files(names):
-    """Files a scene writes besides the common ones (its output_files): cleared and kept as those."""
-    for name in names:
-        if name not in RUN_FILES and name not in _SCENE_FILES:
-            _SCENE_FILES.append(name)
+    """The files this run's scene writes besides the common ones (its output_files): cleared and
+    kept as those; they replace an earlier run's scene files (another scene's are not its own)."""
+    _SCENE_FILES[:] = [name for name in dict.fromkeys(names) if name not in RUN_FILES]
 
 
 def run_outputs(out_dir):

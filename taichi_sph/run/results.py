@@ -16,6 +16,8 @@ class RunResult:
     snapshot). snapshots() reads particles.h5 on demand: [(time [s], {field: array})]."""
 
     def __init__(self, out_dir, exit_code=None):
+        if not os.path.isdir(out_dir):
+            raise FileNotFoundError(f"no run folder {out_dir!r}")
         self.out_dir = out_dir
         self.exit_code = exit_code
         path = os.path.join(out_dir, "summary.json")
@@ -40,21 +42,31 @@ class RunResult:
 
 
 def read_csv(path):
-    """{column: float array} of a CSV with one header line (the run's CSVs); {} when absent."""
+    """{column: float array} of a CSV with one header line (the run's CSVs); {} when absent. A
+    row cut short (a run killed while it wrote, beyond what the interrupt handler covers) is
+    left out."""
     if not os.path.exists(path):
         return {}
     with open(path, newline="") as f:
-        header = next(csv.reader(f), None)
-    if not header:
-        return {}
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    if data.size == 0:
-        return {name: np.empty(0) for name in header}
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if not header:
+            return {}
+        rows = []
+        for row in reader:
+            try:
+                values = [float(v) for v in row]
+            except ValueError:
+                continue
+            if len(values) == len(header):
+                rows.append(values)
+    data = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
 def read_run(out_dir):
-    """The outputs of a run in out_dir (RunResult, exit_code None)."""
+    """The outputs of a run in out_dir (RunResult, exit_code None); FileNotFoundError if there is
+    no such folder."""
     return RunResult(out_dir)
 
 
@@ -64,16 +76,6 @@ def run_case(scene, argv=()):
     back. Taichi is initialised by the run with its --arch and --precision. Bad input raises
     SystemExit(2) after its one-line error, as the script exits."""
     from . import simulation
-    argv = list(argv)
-    code = simulation.run(scene, argv)
-    out = _out_of(argv) or os.path.join("runs", scene.name)
-    return RunResult(out, exit_code=code)
-
-
-def _out_of(argv):
-    for k, a in enumerate(argv):
-        if a == "--out" and k + 1 < len(argv):
-            return argv[k + 1]
-        if a.startswith("--out="):
-            return a.split("=", 1)[1]
-    return None
+    simulation.LAST_RUN["out_dir"] = None
+    code = simulation.run(scene, list(argv))
+    return RunResult(simulation.LAST_RUN["out_dir"], exit_code=code)  # the folder the parsed --out named

@@ -14,7 +14,8 @@ A scene object provides:
   contact_gap(data)             the diagnostics' contact_gap (optional: scenes with a contact plane)
   dissipation_rate              energy a steady scene dissipates per second (optional, set by build)
   conservative_body_force       a body force with a potential, gravity (optional, set by build): the
-                                diagnostics' energy then counts the potential energy -m f.r
+                                diagnostics' energy then counts the potential energy -m f.(r - r0)
+  potential_datum               r0, where that potential is 0 (optional, default the origin)
   wall_normals                  the walls' unit normals into the fluid, n x 2 (set by build; free-slip
                                 walls, SolverConfig.wall_slip, need them)
   output_files                  names of the files the scene writes into the run's folder (optional):
@@ -39,6 +40,7 @@ EXIT_UNSTABLE = 3
 EXIT_ERROR = 1
 EXIT_INTERRUPTED = interrupt.EXIT_INTERRUPTED
 EXIT_TERMINATED = interrupt.EXIT_TERMINATED
+LAST_RUN = {"out_dir": None}  # the folder of this process's last run (results.run_case reads it)
 
 
 def parse(scene, argv=None):
@@ -80,6 +82,8 @@ def _base_summary(scene, args, cfg, arch, solver):
         "fluid_particles": solver.n_fluid, "t_end": args.t_end,
         "taichi_version": backend.taichi_version(), "taichi_sph_version": __version__,
         "fixed_dt": cfg.fixed_dt or None,  # [s] --dt; None: the adaptive step
+        "wall_slip": cfg.wall_slip, "wall_beta": cfg.wall_beta,
+        "hydrostatic_jump": bool(cfg.hydrostatic_jump) and not cfg.muscl,  # as the solver applies it
         "frame_velocity": None if args.frame_velocity is None else list(args.frame_velocity),  # [m/s]
     }
 
@@ -112,6 +116,7 @@ def _run(scene, argv, ctx):
     ctx.phase = "start-up (checking the command line)"
     args, (cfg, x, v, rho, kind) = parse(scene, argv)
     ctx.out_dir = args.out
+    LAST_RUN["out_dir"] = args.out
     prog = f"{scene.name}.py"
     ctx.summary.update({"dp": cfg.dp, "beta": cfg.beta, "muscl": cfg.muscl, "h_factor": cfg.h_factor,
                         "precision": args.precision, "arch_requested": args.arch, "t_end": args.t_end})
@@ -140,7 +145,8 @@ def _run(scene, argv, ctx):
     ctx.summary.update(summary)
     diagnostics = RunDiagnostics(solver, args.out, scene.p_ref, getattr(scene, "contact_gap", None),
                                  getattr(scene, "dissipation_rate", None),
-                                 getattr(scene, "conservative_body_force", None))
+                                 getattr(scene, "conservative_body_force", None),
+                                 getattr(scene, "potential_datum", (0.0, 0.0)))
     writer = io.SnapshotWriter(args.out, attrs={k: v for k, v in summary.items() if v is not None})
     picture = None if args.no_pictures else scene.picture(args)
     frames = None
