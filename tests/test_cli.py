@@ -18,6 +18,8 @@ BAD_POISEUILLE = [
     (["--h-factor", "50"], "--h-factor 50 is outside [1, 4]: above 4"),
     (["--vmin", "0.5"], "--vmin 0.5 is not below"),  # the error pictures' range is symmetric
     (["--eta", "-3"], "--eta must not be negative"),
+    (["--beta-scale", "-1"], "--beta-scale must not be negative"),
+    (["--viscous-regularisation", "0"], "--viscous-regularisation must be positive"),
     (["--cfl", "0"], "--cfl must be positive"),
     (["--precision", "f16"], "invalid choice"),
     (["--cfl", "5"], "--cfl 5 is above 2"),

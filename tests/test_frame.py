@@ -1,7 +1,8 @@
 """Frames of reference (taichi_sph/run/frame.py, --frame-velocity, --dt): the moved scene and its
-way back, and Galilean invariance at a fixed time step: beta = c0 and zhang give the same flow in a
-frame moving at 0.5 U along or across the jets up to round-off; beta = new does not (its Ma^2 is
-built from the velocities themselves, min(U_l^2, U_r^2), not from their difference)."""
+way back, and Galilean invariance at a fixed time step: beta = c0, zhang and relative give the same
+flow in a frame moving at 0.5 U along or across the jets or at 2 U along them, up to round-off;
+beta = new does not (its Ma^2 is built from the velocities themselves, min(U_l^2, U_r^2), not from
+their difference)."""
 import types
 
 import numpy as np
@@ -32,6 +33,10 @@ def test_moving_and_back():
     assert moved.domain_lo == (0.0, -0.7) and moved.domain_hi == (0.4, 1.2)  # x periodic: the length stays
 
 
+FRAMES = ((0.5, 0.0), (0.0, 0.5), (2.0, 0.0))
+_SOLVERS = {}  # compile key -> solver, restarted for each run of its key (bitwise a new solver's run)
+
+
 def _final(beta, w):
     from jet_impact import JetImpact
     from taichi_sph.engine.solver import Solver
@@ -39,9 +44,20 @@ def _final(beta, w):
                                  muscl=False, cfl=0.25, beta_stats=False, integrator="midpoint")
     cfg, x, v, rho, kind = JetImpact().build(args)
     cfg.fixed_dt = DT
+    # every run of a beta in the guard's region of all the frames: one compile key (the region sets
+    # the grid), so that one solver restarts for each frame
+    region = [frame.moving(cfg, v, f, STEPS * DT)[0] for f in FRAMES]
+    lo = tuple(min(c.domain_lo[k] for c in region) for k in range(2))
+    hi = tuple(max(c.domain_hi[k] for c in region) for k in range(2))
     if w is not None:
         cfg, v = frame.moving(cfg, v, w, STEPS * DT)
-    s = Solver(cfg.validate(), x, v, rho, kind)
+    cfg.domain_lo, cfg.domain_hi = lo, hi
+    key = Solver.compile_key(cfg.validate(), kind)
+    if key in _SOLVERS:
+        s = _SOLVERS[key]
+        s.restart(cfg, x, v, rho, kind)
+    else:
+        s = _SOLVERS[key] = Solver(cfg, x, v, rho, kind)
     s.initialize()
     for _ in range(STEPS):
         s.step(s.time_step())
@@ -52,10 +68,10 @@ def _final(beta, w):
     return d["position"][order], d["velocity"][order]
 
 
-@pytest.mark.parametrize("beta", ["c0", "zhang", "new"])
+@pytest.mark.parametrize("beta", ["c0", "zhang", "new", "relative"])
 def test_galilean_invariance_at_a_fixed_step(beta):
     x0, v0 = _final(beta, None)
-    for w in ((0.5, 0.0), (0.0, 0.5)):
+    for w in FRAMES:
         x, v = _final(beta, w)
         dx = np.abs(x - x0).max() / DP
         if beta == "new":

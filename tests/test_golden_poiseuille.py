@@ -22,6 +22,10 @@ GOLDEN_L2 = {  # (dp, muscl): {beta: l2_error}
     (0.02, True): {"c0": 0.03330, "zhang": 0.001048, "new": 0.0005325},
 }
 ZHANG_ETA_01_L2 = {False: 0.001352, True: 0.001035}  # dp 0.04, t = 1 s, eta = 0.1
+# beta = relative (eq. R1, not the paper's), dp 0.04, t = 1 s: at the level of the run with no
+# dissipation at all (--beta-scale 0: 0.001382 first order, 0.001398 MUSCL), which is the point of
+# it; Mach to the first power instead of squared gives 0.0048 at dp 0.02
+RELATIVE_L2 = {False: 0.001437, True: 0.001299}
 
 
 @pytest.mark.parametrize("beta", ["c0", "zhang", "new"])
@@ -31,6 +35,12 @@ def test_poiseuille_l2_golden(dp, muscl, beta):
     l2 = poiseuille(beta, dp, muscl, T_END[dp])["l2_error"]
     expected = GOLDEN_L2[dp, muscl][beta]
     assert abs(l2 / expected - 1) < TOLERANCE, (l2, expected)
+
+
+@pytest.mark.parametrize("muscl", [False, True], ids=["first_order", "muscl"])
+def test_poiseuille_l2_golden_relative(muscl):
+    l2 = poiseuille("relative", 0.04, muscl, 1.0)["l2_error"]
+    assert abs(l2 / RELATIVE_L2[muscl] - 1) < TOLERANCE, l2
 
 
 @pytest.mark.parametrize("muscl", [False, True], ids=["first_order", "muscl"])

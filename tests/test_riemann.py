@@ -10,8 +10,9 @@ KINDS = riemann.BETA_KINDS
 
 # ------------------------------------------------------------------ wrappers
 @ti.kernel
-def _beta_k(kind: ti.template(), u_l: float, u_r: float, c0: float, eta: float) -> float:
-    return riemann.beta_velocity(kind, u_l, u_r, c0, eta, 1.0 / (c0 * c0))
+def _beta_k(kind: ti.template(), u_l: float, u_r: float, c0: float, eta: float, dv_t: float) -> float:
+    # e_ij along x: dv = v_l - v_r has the normal jump U_l - U_r and a tangential jump dv_t
+    return riemann.beta_velocity(kind, u_l, u_r, c0, eta, 1.0 / (c0 * c0), ti.Vector([u_l - u_r, dv_t]))
 
 
 @ti.kernel
@@ -27,6 +28,11 @@ def _beta_zhang_k(u_l: float, u_r: float, c0: float, eta: float) -> float:
 @ti.kernel
 def _beta_new_k(u_l: float, u_r: float, c0: float) -> float:
     return riemann.beta_new(u_l, u_r, c0, 1.0 / (c0 * c0))
+
+
+@ti.kernel
+def _beta_relative_k(dvx: float, dvy: float, c0: float) -> float:
+    return riemann.beta_relative(ti.Vector([dvx, dvy]), c0, 1.0 / (c0 * c0))
 
 
 @ti.kernel
@@ -52,8 +58,8 @@ def _v_star_k(rho_l: float, rho_r: float, v_l: ti.types.ndarray(), v_r: ti.types
     out[1] = vs[1]
 
 
-def beta(kind, u_l, u_r, c0, eta=3.0):
-    return _beta_k(kind, u_l, u_r, c0, eta)
+def beta(kind, u_l, u_r, c0, eta=3.0, dv_t=0.0):
+    return _beta_k(kind, u_l, u_r, c0, eta, dv_t)
 
 
 def v_star(rho_l, rho_r, v_l, v_r, u_star, e):
@@ -81,14 +87,14 @@ def _avg_p(rho_l, rho_r, p_l, p_r):
     return (rho_l * p_r + rho_r * p_l) / (rho_l + rho_r)
 
 
-@pytest.mark.parametrize("kind", ["c0", "zhang"])
+@pytest.mark.parametrize("kind", ["c0", "zhang", "relative"])
 def test_approaching_pair_raises_pressure(kind):
     rho_l, rho_r, p_l, p_r, c0 = 1000.0, 1010.0, 100.0, 300.0, 20.0
     u_l, u_r = 0.4, -0.2  # U_l > U_r: compression
     ps = p_star_for(kind, rho_l, rho_r, u_l, u_r, p_l, p_r, c0)
     avg = _avg_p(rho_l, rho_r, p_l, p_r)
-    assert ps > avg + 1.0
-    b = c0 if kind == "c0" else min(3.0 * (u_l - u_r), c0)
+    assert ps > avg + 0.1
+    b = {"c0": c0, "zhang": min(3.0 * (u_l - u_r), c0), "relative": (u_l - u_r) ** 2 / c0}[kind]
     assert ps == pytest.approx(avg + b * rho_l * rho_r * (u_l - u_r) / (rho_l + rho_r), rel=1e-14)
 
 
@@ -135,6 +141,35 @@ def test_beta_new_values():
     assert _beta_new_k(-20.0, 12.0, 10.0) == 10.0
 
 
+def test_beta_relative_values():
+    # c0 min(1, |dv|^2/c0^2): |dv| = (0.3, 0.4) -> 0.25/10 = 0.025
+    assert _beta_relative_k(0.3, 0.4, 10.0) == pytest.approx(0.025, rel=1e-14)
+    assert beta("relative", 0.5, 0.2, 10.0, dv_t=0.4) == pytest.approx(0.025, rel=1e-14)
+    # approaching and separating alike: |dv| alone decides (U_l - U_r = -0.3 here)
+    assert beta("relative", 0.2, 0.5, 10.0, dv_t=0.4) == pytest.approx(0.025, rel=1e-14)
+    # the tangential jump counts: a pure shear pair
+    assert _beta_relative_k(0.0, 2.0, 10.0) == pytest.approx(0.4, rel=1e-14)
+    # equal velocities: zero
+    assert _beta_relative_k(0.0, 0.0, 10.0) == 0.0
+    # capped at c0 when |dv| > c0
+    assert _beta_relative_k(12.0, 9.0, 10.0) == 10.0
+    assert beta("relative", 8.0, -4.0, 10.0) == 10.0
+    # c0 enters squared: 0.5^2/20
+    assert _beta_relative_k(0.5, 0.0, 20.0) == pytest.approx(0.0125, rel=1e-14)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_beta_under_a_uniform_velocity(kind):
+    """A uniform velocity W added to both states (a moving frame): every beta but the paper's
+    new is unchanged; new's Ma^2 reads the velocities themselves (docs/scheme.md §3)."""
+    u_l, u_r, dv_t, c0, w = 0.3, 0.7, 0.2, 10.0, 0.5
+    rest, moving = beta(kind, u_l, u_r, c0, 1.0, dv_t), beta(kind, u_l + w, u_r + w, c0, 1.0, dv_t)
+    if kind == "new":
+        assert moving != pytest.approx(rest, rel=1e-3)
+    else:
+        assert moving == pytest.approx(rest, rel=1e-12)  # (u + w) - (u_r + w) rounds
+
+
 def test_beta_dispatch_matches_each_formula():
     rng = np.random.default_rng(5)
     for _ in range(20):
@@ -143,6 +178,8 @@ def test_beta_dispatch_matches_each_formula():
         assert beta("c0", u_l, u_r, c0, eta) == _beta_c0_k(u_l, u_r, c0)
         assert beta("zhang", u_l, u_r, c0, eta) == _beta_zhang_k(u_l, u_r, c0, eta)
         assert beta("new", u_l, u_r, c0, eta) == _beta_new_k(u_l, u_r, c0)
+        dv_t = rng.normal(0, 3)
+        assert beta("relative", u_l, u_r, c0, eta, dv_t) == _beta_relative_k(u_l - u_r, dv_t, c0)
 
 
 # ------------------------------------------------------------------ eqs. (1), (2)

@@ -29,7 +29,7 @@ class SolverConfig:
     domain_hi: tuple
     rho0: float = 1000.0           # reference density [kg/m^3]
     h_factor: float = 2.0          # h = h_factor * dp (the paper: 2)
-    beta: str = "new"              # c0 | zhang | new
+    beta: str = "new"              # c0 | zhang | new | relative
     eta: float = 3.0               # zhang's coefficient (eq. 5)
     muscl: bool = False
     nu: float = 0.0                # kinematic viscosity [m^2/s]; 0 = inviscid
@@ -48,6 +48,10 @@ class SolverConfig:
     wall_slip: str = "no-slip"     # the walls' dummy velocity: no-slip | free-slip (needs the walls' normals)
     hydrostatic_jump: bool = False  # first order: V*'s pressure jump relative to rho0 g.r_ij (gravity; riemann.py)
     wall_beta: str = "scheme"      # fluid-wall pairs: scheme = the run's beta; c0 = the plain solver's (pair_physics.py)
+    # the Morris viscous term's r^2 + eps h^2 (its eps; Morris et al. 1997: 0.01); it weakens the
+    # discrete Laplacian by about 1.5 % whatever dp (docs/studies.md, "The Poiseuille error budget")
+    viscous_regularisation: float = 0.01
+    beta_scale: float = 1.0        # a study's knob: eq. (2)'s beta times this (compile-time; 1: the scheme)
     extra: dict = field(default_factory=dict)
 
     @property
@@ -88,6 +92,11 @@ class SolverConfig:
             raise ConfigError(f"neighbour_skin must be between 0 and {MAX_SKIN} dp, got {self.neighbour_skin!r}")
         if not (isinstance(self.fixed_dt, (int, float)) and math.isfinite(self.fixed_dt) and self.fixed_dt >= 0):
             raise ConfigError(f"fixed_dt must be a non-negative number of seconds, got {self.fixed_dt!r}")
+        if not (isinstance(self.viscous_regularisation, (int, float)) and math.isfinite(self.viscous_regularisation)
+                and self.viscous_regularisation > 0):
+            raise ConfigError(f"viscous_regularisation must be a positive number, got {self.viscous_regularisation!r}")
+        if not (isinstance(self.beta_scale, (int, float)) and math.isfinite(self.beta_scale) and self.beta_scale >= 0):
+            raise ConfigError(f"beta_scale must be a non-negative number, got {self.beta_scale!r}")
         if not (math.isfinite(self.nu) and self.nu >= 0):
             raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
         return self

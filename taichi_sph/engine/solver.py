@@ -76,6 +76,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.muscl = bool(cfg.muscl)
         self.periodic_x = bool(cfg.periodic_x)
         self.viscous = cfg.nu > 0
+        self.viscous_regularisation = float(cfg.viscous_regularisation)  # compile-time, as h
+        self.beta_scale = float(cfg.beta_scale)  # compile-time: 1 (the scheme) adds no operation
         self.status = ti.field(ti.i32, ())
         self.status_index = ti.field(ti.i32, ())
         self.max_speed2 = ti.field(float, ())

@@ -42,15 +42,17 @@ class PairPhysics:
         inv_r = 1.0 / r
         u_l, u_r = -v_l.dot(r_ij) * inv_r, -v_r.dot(r_ij) * inv_r
         R = self.prm
-        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None])
+        beta = riemann.beta_velocity(self.beta_kind, u_l, u_r, R.c0[None], R.eta[None], R.inv_c0_sq[None], v_l - v_r)
         if ti.static(self.wall_beta_c0):  # SolverConfig.wall_beta: a wall's dummy state is no fluid state
             beta = riemann.wall_pair_beta(self.particles.kind[j] == WALL, beta, R.c0[None])
+        if ti.static(self.beta_scale != 1.0):  # SolverConfig.beta_scale: the error budget's knob
+            beta *= self.beta_scale
         p_star = riemann.interface_pressure(rho_i, rho_j, u_l, u_r, p_l, p_r, beta)
         inv_rho_j = 1.0 / rho_j
         a = (-R.two_mass[None] * p_star * inv_rho_j) * grad_w  # eq. (4) times rho_i
         if ti.static(self.viscous):  # Morris laminar viscosity, first-order velocities
             a += (R.two_mass_mu[None] * r_ij.dot(grad_w) * inv_rho_j
-                  / (r * r + 0.01 * self.h * self.h)) * (self.vel[i] - self.vel[j])
+                  / (r * r + self.viscous_regularisation * self.h * self.h)) * (self.vel[i] - self.vel[j])
         return a, beta
 
     @ti.func

@@ -8,12 +8,15 @@ The beta velocity scales the dissipative part of P* (paper eq. 2):
   c0    : beta = c0                          (plain approximate Riemann solver)
   zhang : beta = min(eta max(U_l - U_r, 0), c0)            (paper eq. 5)
   new   : beta = c0 min(1, Ma^2) if U_l < U_r else 0        (paper eq. 6)
+  relative : beta = c0 min(1, M_rel^2), M_rel = |v_l - v_r|/c0   (docs/scheme.md §2, eq. R1)
 `new` is kept exactly as the paper writes it: under this convention it acts on
-*separating* pairs, while `zhang` acts on approaching ones.
+*separating* pairs, while `zhang` acts on approaching ones. `relative` is not the paper's: the
+form of eq. (6) with the Mach number of the pair's relative velocity, the one velocity of a pair
+that a uniform motion of the frame leaves unchanged.
 """
 import taichi as ti
 
-BETA_KINDS = ("c0", "zhang", "new")
+BETA_KINDS = ("c0", "zhang", "new", "relative")
 
 
 @ti.func
@@ -40,9 +43,22 @@ def beta_new(u_l, u_r, c0, inv_c0_sq):
 
 
 @ti.func
-def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq):
-    """The run's beta formulation, chosen at compile time (kind: 'c0', 'zhang' or 'new'), so that
-    the pair loop forms only the run's beta (inv_c0_sq = 1/c0^2, for new). Forming the three and
+def beta_relative(dv, c0, inv_c0_sq):
+    """Eq. (R1), docs/scheme.md §2: beta = c0 min(1, M_rel^2) with M_rel^2 = |v_l - v_r|^2 / c0^2,
+    on every pair; dv = v_l - v_r (the pair's states, reconstructed with MUSCL), inv_c0_sq = 1/c0^2.
+    The low-Mach scaling of eq. (6) (Chen et al. 2022) with a Galilean-invariant Mach number: a
+    uniform velocity added to every particle leaves dv, so beta, unchanged, where eq. (6)'s
+    min(U_l^2, U_r^2) changes. In a smooth flow |dv| = O(dp), so beta = O(dp^2) and the
+    dissipative part of eq. (2), beta rho (U_l - U_r)/2, is O(dp^3); at an impact |dv| ~ 2U and
+    beta ~ 4 U^2/c0, the size of eq. (6)'s beta there."""
+    return c0 * ti.min(1.0, dv.norm_sqr() * inv_c0_sq)
+
+
+@ti.func
+def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq, dv):
+    """The run's beta formulation, chosen at compile time (kind: 'c0', 'zhang', 'new' or
+    'relative'), so that the pair loop forms only the run's beta (inv_c0_sq = 1/c0^2, for new and
+    relative; dv = v_l - v_r, read by relative alone: the compiler drops it for the others). Forming the three and
     selecting one at run time made the first-order pair loop 9-13 % slower (jets 53k, f64,
     tools/bench/ab_steps.py) for a kernel shared by a study's three betas."""
     beta = 0.0
@@ -50,8 +66,10 @@ def beta_velocity(kind: ti.template(), u_l, u_r, c0, eta, inv_c0_sq):
         beta = beta_c0(u_l, u_r, c0)
     elif ti.static(kind == "zhang"):
         beta = beta_zhang(u_l, u_r, c0, eta)
-    else:
+    elif ti.static(kind == "new"):
         beta = beta_new(u_l, u_r, c0, inv_c0_sq)
+    else:
+        beta = beta_relative(dv, c0, inv_c0_sq)
     return beta
 
 

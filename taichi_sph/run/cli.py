@@ -59,7 +59,8 @@ def common_parser(prog, description, defaults):
                              "(Ctrl-C), 143 terminated (SIGTERM; snapshots kept as at Ctrl-C).")
     p.add_argument("--dp", type=_number, default=defaults["dp"], help="particle spacing [m]")
     p.add_argument("--t-end", type=_number, default=defaults["t_end"], help="physical end time [s], > 0")
-    p.add_argument("--beta", default="new", help=f"beta velocity: {', '.join(BETA_KINDS)} (paper eqs 5, 6)")
+    p.add_argument("--beta", default="new", help=f"beta velocity: {', '.join(BETA_KINDS)} (c0, zhang, new: paper eqs 5, 6; "
+                                                   "relative: docs/scheme.md eq. R1)")
     p.add_argument("--eta", type=_number, default=3.0, help="Zhang's eta (paper eq. 5), used by --beta zhang")
     p.add_argument("--muscl", action="store_true", help="MUSCL reconstruction with a Van Leer limiter "
                    "(off: first order)")
@@ -85,6 +86,11 @@ def common_parser(prog, description, defaults):
                    help="physical time between snapshots [s]")
     p.add_argument("--dt", type=_number, default=None,
                    help="a fixed time step [s] instead of the adaptive one (CFL, viscous and force limits)")
+    p.add_argument("--beta-scale", type=_number, default=None, metavar="S",
+                   help="a study's knob: the dissipative part of eq. (2), beta rho (U_l - U_r)/2, times S "
+                        "(0: none; default: the scheme's own, S = 1)")
+    p.add_argument("--viscous-regularisation", type=_number, default=None, metavar="EPS",
+                   help="a study's knob: the Morris viscous term's r^2 + EPS h^2 (default: 0.01)")
     p.add_argument("--frame-velocity", type=_number, nargs=2, default=None, metavar=("WX", "WY"),
                    help="run in a frame moving at -W: W [m/s] added to every particle and to the walls; the "
                         "outputs are given back in the scene's frame (x - W t, v - W)")
@@ -105,6 +111,10 @@ def check_common(args):
         raise ConfigError(f"--dt must be positive and at most --t-end, got {args.dt:g}")
     if not args.dp > 0:
         raise ConfigError(f"--dp must be positive, got {args.dp:g}")
+    if args.beta_scale is not None and not args.beta_scale >= 0:
+        raise ConfigError(f"--beta-scale must not be negative (a negative beta feeds energy in), got {args.beta_scale:g}")
+    if args.viscous_regularisation is not None and not args.viscous_regularisation > 0:
+        raise ConfigError(f"--viscous-regularisation must be positive, got {args.viscous_regularisation:g}")
     if not args.t_end > 0:
         raise ConfigError(f"--t-end must be positive, got {args.t_end:g} (a run of no time computes nothing)")
     if args.beta not in BETA_KINDS:

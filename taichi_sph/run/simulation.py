@@ -59,6 +59,10 @@ def parse(scene, argv=None):
         cfg, x, v, rho, kind = scene.build(args)
         if args.dt is not None:
             cfg.fixed_dt = float(args.dt)
+        if args.beta_scale is not None:
+            cfg.beta_scale = float(args.beta_scale)
+        if args.viscous_regularisation is not None:
+            cfg.viscous_regularisation = float(args.viscous_regularisation)
         if args.frame_velocity is not None:
             cfg, v = frame.moving(cfg, v, args.frame_velocity, args.t_end)
         cfg.validate()
@@ -83,6 +87,8 @@ def _base_summary(scene, args, cfg, arch, solver):
         "taichi_version": backend.taichi_version(), "taichi_sph_version": __version__,
         "fixed_dt": cfg.fixed_dt or None,  # [s] --dt; None: the adaptive step
         "wall_slip": cfg.wall_slip, "wall_beta": cfg.wall_beta,
+        "beta_scale": cfg.beta_scale, "viscous_regularisation": cfg.viscous_regularisation,
+        "periodic_length": cfg.domain_hi[0] - cfg.domain_lo[0] if cfg.periodic_x else None,  # [m], x periodic
         "hydrostatic_jump": bool(cfg.hydrostatic_jump) and not cfg.muscl,  # as the solver applies it
         "frame_velocity": None if args.frame_velocity is None else list(args.frame_velocity),  # [m/s]
     }

@@ -167,7 +167,7 @@ def main(argv=None):
     ap.add_argument("--scene", choices=("jets", "poiseuille"), default="jets")
     ap.add_argument("--dp", type=float, default=0.01)
     ap.add_argument("--muscl", action="store_true")
-    ap.add_argument("--beta", choices=("c0", "zhang", "new"), default="new")
+    ap.add_argument("--beta", choices=("c0", "zhang", "new", "relative"), default="new")
     ap.add_argument("--arch", choices=("cpu", "cuda", "vulkan", "gpu"), default="cpu")
     ap.add_argument("--precision", choices=("f32", "f64"), default="f64")
     ap.add_argument("--threads", type=int, default=None, help="CPU threads (default: Taichi's)")

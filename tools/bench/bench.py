@@ -522,7 +522,7 @@ def main(argv=None):
                     help="scenes to time")
     ap.add_argument("--arch", default="cpu", choices=("cpu", "cuda", "vulkan", "gpu"), help="Taichi backend")
     ap.add_argument("--threads", type=int, help="cpu_max_num_threads (default: Taichi's)")
-    ap.add_argument("--beta", default="new", choices=("c0", "zhang", "new"), help="beta velocity")
+    ap.add_argument("--beta", default="new", choices=("c0", "zhang", "new", "relative"), help="beta velocity")
     ap.add_argument("--integrator", nargs="+", choices=("midpoint", "midpoint-split", "symplectic"),
                     help="integrators to time side by side (default: midpoint)")
     ap.add_argument("--shifting", nargs="+", default=["none"],

@@ -30,10 +30,12 @@ import figures as F  # noqa: E402
 from taichi_sph.run.diagnostics import THRESHOLDS  # noqa: E402
 from paper_checks import (FAILS, HOLDS, MUCH_LARGER, MUSCL_COST, ORDER_MARGIN, ORDER_OF_MAGNITUDE,  # noqa: E402
                           SIMILAR, UNCHECKED, beta_range_check, check, cost_check, jet_checks, paper_checks)
-from report_tables import (all_runs_table, cost_table, dps_of, eta_table, fe, fg, jet_rows, jets_table,  # noqa: E402
+from report_tables import (all_runs_table, claims_by_resolution_table, cost_table, dps_of, eta_table, fe, fg, jet_rows, jets_table,  # noqa: E402
                            l2_of, l2_table, main_eta, md_table, metric_cell, orders_table, pareto_table,
                            poiseuille_index, stability_counts, stability_map_table)
 from report_dam_break import dam_break_section  # noqa: E402
+from error_budget import budget_section  # noqa: E402
+from frame_study import frame_section  # noqa: E402
 
 # the names report.py has always had, whichever module now holds them
 __all__ = ["FAILS", "HOLDS", "MUCH_LARGER", "MUSCL_COST", "ORDER_MARGIN", "ORDER_OF_MAGNITUDE", "SIMILAR", "UNCHECKED",
@@ -264,6 +266,11 @@ def write_report(rows, root, out_dir, meta=None):
     L.append("")
     L.append(orders_table(orders) if orders else "_no convergence runs_")
     L.append("")
+    L.append("The comparisons of the paper, per resolution: where each holds and where the curves cross "
+             "(a ratio above 1: the first β's error is the smaller):")
+    L.append("")
+    L.append(claims_by_resolution_table(idx) if idx else "_no Poiseuille runs_")
+    L.append("")
     L.append("## η sensitivity of zhang")
     L.append("")
     et, etas = eta_table(idx)
@@ -272,6 +279,8 @@ def write_report(rows, root, out_dir, meta=None):
     if etas:
         L.append(et)
         L.append("")
+    L += budget_section(rows, root, md_table)
+    L += frame_section(rows, root, md_table)
     L.append("## Jet impact: pressure at t_end (paper Figs 6 and 7)")
     L.append("")
     L.append(image(figs["jet_pressure"], out_dir, "jet pressure"))

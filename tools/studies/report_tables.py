@@ -97,11 +97,17 @@ def orders_table(orders):
                      "dp used", "not used"], body)
 
 
+COEFFICIENT_FREE = ("new", "relative")  # the betas with no eta, beside zhang's etas in the eta table
+
+
 def eta_table(idx):
+    """L2 of zhang at each eta, and of the coefficient-free betas beside them, per dp."""
     etas = sorted({k[2] for k in idx if k[1] == "zhang" and k[2] is not None})
-    cols = [(m, e) for m in (False, True) for e in etas]
-    head = ["dp [m]"] + [f"η={e:g} {'MUSCL' if m else 'FO'}" for m, e in cols]
-    body = [[f"{dp:g}"] + [metric_cell(idx.get((dp, "zhang", e, m)), "l2_error") for m, e in cols]
+    cols = [(m, "zhang", e) for m in (False, True) for e in etas]
+    cols += [(m, b, None) for m in (False, True) for b in COEFFICIENT_FREE
+             if any(k[1] == b and k[3] == m for k in idx)] if etas else []
+    head = ["dp [m]"] + [(f"η={e:g}" if b == "zhang" else b) + f" {'MUSCL' if m else 'FO'}" for m, b, e in cols]
+    body = [[f"{dp:g}"] + [metric_cell(idx.get((dp, b, e, m)), "l2_error") for m, b, e in cols]
             for dp in dps_of(idx)]
     return md_table(head, body), etas
 
@@ -188,3 +194,44 @@ def all_runs_table(rows):
 if __name__ == "__main__":
     from script_help import module_help
     module_help(__doc__, "tools/studies/report.py imports it")
+
+
+# ------------------------------------------------------------------ the paper's claims, per resolution
+# (a, b): "a's error is below b's"; a beta name with zhang's eta as (beta, eta)
+RESOLUTION_CLAIMS = ((("new", None), ("zhang", 3.0)), (("new", None), ("zhang", 1.0)),
+                     (("relative", None), ("new", None)), (("relative", None), ("zhang", 1.0)))
+
+
+def crossing_dp(dps, ratios):
+    """The dp where the ratio b/a crosses 1 between two neighbouring resolutions (log-linear in
+    both), or None; dps in decreasing order."""
+    out = []
+    for (d0, r0), (d1, r1) in zip(zip(dps, ratios), zip(dps[1:], ratios[1:])):
+        if r0 and r1 and (r0 - 1) * (r1 - 1) < 0:
+            t = math.log(r0) / (math.log(r0) - math.log(r1))
+            out.append(math.exp(math.log(d0) + t * (math.log(d1) - math.log(d0))))
+    return out
+
+
+def claims_by_resolution_table(idx):
+    """Each comparison a row: per dp the ratio (b's error / a's), the dps where a < b holds, and
+    where the curves cross."""
+    body = []
+    dps = dps_of(idx)
+    for (a, ea), (b, eb) in RESOLUTION_CLAIMS:
+        for muscl in (False, True):
+            for key, name in (("l2_error", "L2"), ("linf_error", "L∞")):
+                pts = [(dp, l2_of(idx, dp, a, muscl, ea, key), l2_of(idx, dp, b, muscl, eb, key)) for dp in dps]
+                pts = [(dp, va, vb) for dp, va, vb in pts if va and vb]
+                if not pts:
+                    continue
+                ratios = [vb / va for _, va, vb in pts]
+                holds = [f"{dp:g}" for (dp, _, _), r in zip(pts, ratios) if r > 1]
+                cross = crossing_dp([p[0] for p in pts], ratios)
+                body.append([f"{F.beta_label(a, ea)} below {F.beta_label(b, eb)}", name, "MUSCL" if muscl else "FO",
+                             ", ".join(f"{p[0]:g}: {r:.2f}" for p, r in zip(pts, ratios)),
+                             ", ".join(holds) or "none", ", ".join(f"{c:.3g}" for c in cross) or "—"])
+    if not body:
+        return "_no Poiseuille runs to compare_"
+    return md_table(["claim", "error", "scheme", "per dp: second's error / first's", "holds at dp [m]",
+                     "curves cross at dp [m]"], body)

@@ -38,8 +38,8 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tools/
 from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every tools/ group on sys.path
 SHIFTING = ("none", "delta-plus")
-HARD_BETAS = (("zhang", 3.0), ("zhang", 0.1), ("new", 3.0))
-PAPER_BETAS = (("c0", 3.0), ("zhang", 3.0), ("new", 3.0))
+HARD_BETAS = (("zhang", 3.0), ("zhang", 0.1), ("new", 3.0), ("relative", 3.0))
+PAPER_BETAS = (("c0", 3.0), ("zhang", 3.0), ("new", 3.0), ("relative", 3.0))
 
 
 def runs(parts, shiftings=SHIFTING):
@@ -304,6 +304,8 @@ def main(argv=None):
                     default=["hard", "paper", "poiseuille"])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--shifting", nargs="+", choices=SHIFTING, default=list(SHIFTING), help="run only these (the table pairs what exists)")
+    ap.add_argument("--betas", nargs="+", default=None, metavar="BETA",
+                    help="the scene parts with these betas only (default: all of HARD_BETAS, PAPER_BETAS)")
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     sys.path.insert(0, ROOT)
@@ -316,7 +318,7 @@ def main(argv=None):
         cadence_part(a.out, a.workers)
     if "angular" in a.parts:
         angular_part(a.out, a.workers)
-    todo = runs(a.parts, a.shifting)
+    todo = [r for r in runs(a.parts, a.shifting) if a.betas is None or r["beta"] in a.betas]
     if not todo:
         return 0
     with ThreadPoolExecutor(max_workers=a.workers) as pool:

@@ -34,7 +34,10 @@ from study_matrix import (BETAS, DAM_BREAK_BETAS, DAM_BREAK_SHIFTINGS, HARD_CASE
 FINISHED = ("completed", "unstable")
 INTERRUPTED_CODES = (130, 143)  # a scene run's exit at Ctrl-C, SIGTERM (taichi_sph/run/interrupt.py)
 RUN_KEYS = ("scene", "dp", "t_end", "beta", "eta", "muscl", "integrator", "shifting", "c0", "speed", "offset", "cfl",
-            "pictures", "beta_stats", "snapshots")
+            "beta_scale", "viscous_regularisation", "dt", "frame_velocity", "pictures", "beta_stats", "snapshots")
+# the error budget's knobs (tools/studies/error_budget.py): spec key -> (scene flag, run-id tag)
+KNOBS = {"beta_scale": ("--beta-scale", "bs"), "viscous_regularisation": ("--viscous-regularisation", "veps"),
+         "dt": ("--dt", "dt")}  # and the frame study's (tools/studies/frame_study.py): --dt, --frame-velocity
 # the stability diagnostics of summary.json's "diagnostics" block, copied into the rows
 DIAGNOSTIC_KEYS = ("verdict", "degraded_at", "verdict_reason", "energy_ratio", "energy_ratio_min",
                    "min_neighbour_distance", "min_neighbour_distance_min", "clumped_fraction",
@@ -62,6 +65,11 @@ def run_id(s):
     for key in ("c0", "speed", "offset", "cfl"):
         if s.get(key) is not None:
             parts.append(f"{key}{s[key]:g}")
+    for key, (_, tag) in KNOBS.items():
+        if s.get(key) is not None:
+            parts.append(f"{tag}{s[key]:g}")
+    if s.get("frame_velocity") is not None:
+        parts.append("W{:g},{:g}".format(*s["frame_velocity"]))
     parts.append(f"t{s['t_end']:g}")
     if s.get("snapshots") is not None:
         parts.append(f"n{s['snapshots']}")
@@ -77,6 +85,11 @@ def command(s, out_dir, threads):
     for key in ("c0", "speed", "offset", "cfl"):
         if s.get(key) is not None:
             cmd += [f"--{key}", repr(s[key])]
+    for key, (flag, _) in KNOBS.items():
+        if s.get(key) is not None:
+            cmd += [flag, repr(s[key])]
+    if s.get("frame_velocity") is not None:
+        cmd += ["--frame-velocity", *(repr(float(w)) for w in s["frame_velocity"])]
     if s.get("integrator") is not None:
         cmd += ["--integrator", s["integrator"]]
     if s.get("shifting") is not None:

@@ -11,17 +11,24 @@ from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every
 
 
 def spec(scene, dp, beta, *, t_end, muscl=False, eta=3.0, c0=None, speed=None, cfl=None,
-         pictures=False, beta_stats=False, integrator=None, offset=None, snapshots=None, shifting=None, groups=()):
+         pictures=False, beta_stats=False, integrator=None, offset=None, snapshots=None, shifting=None,
+         beta_scale=None, viscous_regularisation=None, dt=None, frame_velocity=None, groups=()):
     """One run of the matrix; `groups` tags the studies that use it. integrator/offset None: the
     scene's default; snapshots: that many snapshots (and diagnostics rows) after t = 0; shifting None
-    or 'none': the paper's scheme (no --shifting flag, and the run's id as before)."""
+    or 'none': the paper's scheme (no --shifting flag, and the run's id as before); beta_scale and
+    viscous_regularisation (the error budget's knobs, --beta-scale, --viscous-regularisation) None:
+    the scheme's own; dt a fixed time step [s] (None: adaptive); frame_velocity (WX, WY) [m/s] the
+    run in a moving frame (--frame-velocity; tools/studies/frame_study.py)."""
     return {"scene": scene, "dp": dp, "t_end": t_end, "beta": beta, "eta": eta, "muscl": muscl,
             "integrator": integrator, "shifting": None if shifting == "none" else shifting, "c0": c0, "speed": speed, "offset": offset, "cfl": cfl,
+            "beta_scale": beta_scale, "viscous_regularisation": viscous_regularisation, "dt": dt,
+            "frame_velocity": None if frame_velocity is None else [float(w) for w in frame_velocity],
             "pictures": pictures, "beta_stats": beta_stats, "snapshots": snapshots, "groups": list(groups)}
 
 
 # ------------------------------------------------------------------ the paper's study matrix
-BETAS = ("c0", "zhang", "new")
+BETAS = ("c0", "zhang", "new", "relative")  # relative: not the paper's (riemann.beta_relative)
+PAPER_BETAS = ("c0", "zhang", "new")
 # The stability maps run every configuration over these integrators.
 STABILITY_INTEGRATORS = ("midpoint", "midpoint-split", "symplectic")
 STABILITY_ETAS = (0.1, 0.3, 1.0, 3.0, 10.0)
@@ -56,7 +63,7 @@ def stability_configurations(integrators=STABILITY_INTEGRATORS, etas=STABILITY_E
                              shiftings=(None,)):
     """(beta, eta, muscl, integrator, shifting) of the stability maps: beta = c0, zhang over etas,
     new; shifting None is the paper's scheme."""
-    betas = [("c0", 3.0)] + [("zhang", e) for e in etas] + [("new", 3.0)]
+    betas = [("c0", 3.0)] + [("zhang", e) for e in etas] + [("new", 3.0), ("relative", 3.0)]
     return [(b, e, m, i, sh) for sh in shiftings for i in integrators for m in muscls for b, e in betas]
 
 
@@ -81,8 +88,8 @@ def build_matrix(mode="quick"):
         p_dps, jet_dp, stab_dp = (0.04,), 0.04, 0.04
         etas = ()
         p_t, jet_t = 0.1, 0.01
-        configs = stability_configurations(integrators=("midpoint",), etas=(0.1,), muscls=(False,),
-                                           shiftings=(None, SHIFTING))
+        configs = [c for c in stability_configurations(integrators=("midpoint",), etas=(0.1,), muscls=(False,),
+                                                       shiftings=(None, SHIFTING)) if c[0] != "relative"]
         stab_cases = {"mach": None}
         # two first-order runs, shifting off, to T = 1.2: the dam-break table, statement and figure have rows
         dam_break = dam_break_specs(0.05, betas=(("c0", 3.0), ("new", 3.0)), muscls=(False,), shiftings=(None,),
@@ -111,6 +118,10 @@ def build_matrix(mode="quick"):
         dam_break = dam_break_specs(0.025)
     else:
         raise ValueError(f"unknown matrix {mode!r}")
+    # the error budget's knob runs (tools/studies/error_budget.py): quick at its dp, first order (the
+    # MUSCL runs at dp 0.01 would double the quick report's time), full at 0.02, 0.01, 0.005, MUSCL too
+    budget_dps = {"smoke": (), "quick": p_dps, "full": (0.02, 0.01, 0.005)}[mode]
+    budget_muscls = (False,) if mode == "quick" else (False, True)
     profile_dp = min(p_dps) if mode != "full" else 0.01  # the paper's figures use dp = 0.01
     specs = []
     for dp in p_dps:
@@ -124,8 +135,9 @@ def build_matrix(mode="quick"):
             for eta in etas:
                 specs.append(spec("poiseuille", dp, "zhang", t_end=p_t, muscl=muscl, eta=eta,
                                   groups=["eta", "speed_error"]))
+    # smoke: the jets of the paper's three beta only (relative's rows: Poiseuille; the suite's time)
     for muscl in (False, True):
-        for beta in BETAS:
+        for beta in (BETAS if mode != "smoke" else PAPER_BETAS):
             specs.append(spec("jet_impact", jet_dp, beta, t_end=jet_t, muscl=muscl, pictures=True,
                               groups=["jets", "cost"]))
     specs += stability_specs(stab_dp, stab_cases, configs,
@@ -133,7 +145,10 @@ def build_matrix(mode="quick"):
     if mode == "smoke":  # one short run each, so that every map column has a cell
         specs = [s for s in specs if not s["groups"][0].startswith("stab_")] + \
             [dict(s, t_end=0.02) for s in specs if s["groups"][0].startswith("stab_")]
-    return specs + dam_break
+    from error_budget import budget_specs
+    from frame_study import frame_specs
+    frames = {"smoke": [], "quick": frame_specs(spec), "full": frame_specs(spec, muscls=(False, True))}[mode]
+    return specs + budget_specs(spec, budget_dps, t_end=p_t, muscls=budget_muscls) + frames + dam_break
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ COLUMNS = {
                    ("peak_pressure_nondim", "{:.4f}"), ("particles", "{}"), ("steps", "{}"),
                    ("wall_seconds", "{:.1f}"), ("particle_steps_per_second", "{:.3g}")],
 }
-BETA_ORDER = {"c0": 0, "zhang": 1, "new": 2}
+BETA_ORDER = {"c0": 0, "zhang": 1, "new": 2, "relative": 3}
 
 
 def load(folders):
