@@ -10,6 +10,16 @@ for _group in ("studies", "figures", "bench", "testing"):  # the tools, by their
     sys.path.insert(0, os.path.join(ROOT, "tools", _group))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 
+# The suite's compiled kernels in an offline cache of their own, large enough to hold them all. In
+# Taichi's shared default one (~/.cache/taichi, 100 MB, least recently used files dropped) the
+# suite's kernels (one set per scheme and particle count) crowded each other out, and every
+# run compiled most of them again (3-5 s a solver). The cache is keyed by each kernel's IR, so a
+# changed kernel is compiled anew; the scene runs in subprocesses inherit these settings. A
+# TI_OFFLINE_CACHE_FILE_PATH or TI_OFFLINE_CACHE_MAX_SIZE_OF_FILES already set is kept.
+os.environ.setdefault("TI_OFFLINE_CACHE_FILE_PATH", os.path.join(
+    os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "taichi_sph", "test-kernels"))
+os.environ.setdefault("TI_OFFLINE_CACHE_MAX_SIZE_OF_FILES", str(1 << 30))  # bytes: 1 GiB (Taichi reads an int32)
+
 
 @pytest.fixture(scope="session", autouse=True)
 def taichi_cpu_f64():
