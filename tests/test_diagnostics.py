@@ -181,20 +181,39 @@ def test_a_particle_alone_in_a_hole_is_a_void_and_walls_close_a_cavity():
     assert V.void_fraction(both, fluid, DP) > 0.4 * math.pi * 64 / 2 / np.count_nonzero(cut)
 
 
-def test_the_demo_opens_holes_along_its_contact_plane(tmp_path):
-    """The demo (new, MUSCL, dp 0.01) to t = 0.03, its first and last snapshots: a lattice at t = 0,
-    a line of holes along the contact plane at the end (contact_gap 1.49 dp: the pictures show
-    them, in the same discs of 0.75 dp)."""
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    """The demo as `make demo` runs it (new, MUSCL, dp 0.01, to t = 0.03, its pictures): the folder and summary."""
+    import json
     from conftest import run_script
-    out = tmp_path / "demo"
+    out = tmp_path_factory.mktemp("demo")
     proc = run_script("scenes/jet_impact.py", "--dp", "0.01", "--t-end", "0.03", "--beta", "new", "--muscl",
-                      "--snapshot-every", "0.03", "--no-pictures", "--quiet", "--out", str(out))
+                      "--quiet", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_the_demo_opens_holes_along_its_contact_plane(demo):
+    """The demo's first and last snapshots: a lattice at t = 0, a line of holes along the contact
+    plane at the end (contact_gap 1.49 dp: the pictures show them, in the same discs of 0.75 dp)."""
+    out, _ = demo
     rows = np.genfromtxt(out / "diagnostics.csv", delimiter=",", names=True)
-    assert len(rows) == 2
+    assert len(rows) == 7 and rows["time_s"][0] == 0.0 and rows["time_s"][-1] == pytest.approx(0.03, rel=1e-12)
     assert rows["void_fraction"][0] == 0.0 and rows["contact_gap_over_dp"][-1] > 1.3
     # 8.5 dp^2 of holes of 13400 particles when measured: at least 3 dp^2
     assert 3.0 / 13400 < rows["void_fraction"][-1] < 0.01
+
+
+def test_the_demo_pictures_do_not_dominate_its_run(demo):
+    """Writing the demo's pictures (the renderer, 7 frames, the GIF: summary.json picture_seconds)
+    takes at most half of the rest of its run (wall_seconds less the pictures), so the demo takes
+    at most 1.5 times its run with --no-pictures. Both numbers are of one process, over the same
+    stretch of a shared machine. Measured on one core, kernels cached: 0.52 s of pictures
+    against 3.0 s of the rest (0.17); 1.14-1.24 times the --no-pictures process time before."""
+    out, s = demo
+    pictures, rest = s["picture_seconds"], s["wall_seconds"] - s["picture_seconds"]
+    assert len(list(out.glob("pressure_*.png"))) == s["snapshots"] == 7 and (out / "pressure.gif").exists()
+    assert 0 < pictures <= 0.5 * rest, (pictures, rest)
 
 
 def test_diagnostics_csv_is_appended_a_row_a_snapshot_and_started_afresh(tmp_path):

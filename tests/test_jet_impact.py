@@ -103,6 +103,7 @@ def test_guard_trips_and_keeps_snapshots(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["stable"] is False and s["status"] == "unstable" and s["reason"]
     assert s["time_reached"] < 0.3
+    assert s["picture_seconds"] == 0  # --no-pictures
     with h5py.File(out / "particles.h5", "r") as f:
         snaps = sorted(f["snapshots"])
         assert len(snaps) == s["snapshots"] >= 2

@@ -132,8 +132,11 @@ def _run(scene, argv, ctx):
     ctx.phase = "start-up (compiling the kernels)"
     from ..engine.solver import Solver  # after ti.init: the solver allocates fields
     from .diagnostics import RunDiagnostics
+    picture_seconds = 0.0  # wall seconds spent on pictures: the renderer, each frame, the GIF
     if not args.no_pictures:
+        tp = time.perf_counter()
         from . import render
+        picture_seconds += time.perf_counter() - tp
 
     t0 = time.perf_counter()
     normal = getattr(scene, "wall_normals", None)  # free-slip walls (SolverConfig.wall_slip)
@@ -150,6 +153,7 @@ def _run(scene, argv, ctx):
     writer = io.SnapshotWriter(args.out, attrs={k: v for k, v in summary.items() if v is not None})
     picture = None if args.no_pictures else scene.picture(args)
     frames = None
+    tp = time.perf_counter()
     if picture:
         frames = render.FrameRenderer(
             args.out, extent=picture["extent"], vrange=_colour_range(args, picture), radius=picture["radius"],
@@ -158,7 +162,9 @@ def _run(scene, argv, ctx):
             title_lines=(f"{scene.name}   beta = {cfg.beta}" + (f"  eta = {cfg.eta:g}" if cfg.beta == "zhang" else "")
                          + f"   MUSCL {'on' if cfg.muscl else 'off'}   shifting {cfg.shifting}",
                          f"dp = {cfg.dp:g} m   h = {cfg.h_factor:g} dp   c0 = {cfg.c0:g} m/s   {cfg.integrator}"))
-    compile_seconds = time.perf_counter() - t0
+    if frames is not None:
+        picture_seconds += time.perf_counter() - tp
+    compile_seconds = tp - t0
     progress = Progress(args.t_end, enabled=not args.quiet)
     compute_seconds = 0.0
     status, reason = "completed", None
@@ -182,6 +188,7 @@ def _run(scene, argv, ctx):
                   file=sys.stderr)
 
     def snapshot():
+        nonlocal picture_seconds
         say_overflow_once()
         data = scene_frame(solver.particles.to_numpy())
         data.update(solver.free_surface.fields())  # for ParaView; the state is untouched
@@ -190,10 +197,12 @@ def _run(scene, argv, ctx):
         if hasattr(scene, "on_snapshot"):
             scene.on_snapshot(solver, data, solver.time)
         if frames is not None:
+            tp = time.perf_counter()
             fluid = data["kind"] == FLUID
             values = scene.picture_values(solver, data)
             with io.interrupts_deferred():  # a Ctrl-C leaves no half-written picture
                 frames.frame(data["position"][fluid], values[fluid], solver.time)
+            picture_seconds += time.perf_counter() - tp
         return data
 
     def on_step(s):
@@ -242,6 +251,7 @@ def _run(scene, argv, ctx):
         "status": status, "stable": {"completed": True, "unstable": False, "error": False}.get(status),
         "reason": reason, "steps": solver.steps, "time_reached": solver.time, "snapshots": len(writer.entries),
         "wall_seconds": wall, "compile_seconds": compile_seconds, "compute_seconds": compute_seconds,
+        "picture_seconds": picture_seconds,  # within wall_seconds (0 with --no-pictures)
         "particle_steps_per_second": solver.n * solver.steps / compute_seconds if compute_seconds > 0 else 0.0,
     })
     if status != "interrupted":  # an interrupt may have stopped Taichi mid-call: read no field then
@@ -260,7 +270,11 @@ def _run(scene, argv, ctx):
             status, reason = "error", f"post-processing failed: {type(e).__name__}: {e}"
             summary.update({"status": status, "stable": False, "reason": reason})
     if frames is not None:  # an interrupt (now or before) skips the frames not yet written and the GIF
+        tp = time.perf_counter()
         summary["gif"] = frames.finish(stop=lambda: ctx.received)
+        picture_seconds += time.perf_counter() - tp
+        summary["wall_seconds"] = time.perf_counter() - t_wall0  # the GIF included
+        summary["picture_seconds"] = picture_seconds
         if frames.vrange is not None:
             summary["picture_range"] = list(frames.vrange)
         if ctx.received and status == "completed":
