@@ -1,6 +1,7 @@
 """Kernels depend on the scheme, not on the run's numbers (taichi_sph/engine/run_parameters.py): a
 second run of a compiled scheme with other numbers compiles nothing, and each solver reads its
-own numbers."""
+own numbers. The memoised frontend's offline-cache keys are Taichi's own (checked here, on the
+same compilation: tests/test_frontend_cache.py holds the memos' other tests)."""
 import json
 import os
 import subprocess
@@ -30,13 +31,38 @@ def _poiseuille(out, cache, *numbers, env=None):
     return json.loads((out / "summary.json").read_text())
 
 
-def test_other_c0_eta_and_cfl_compile_no_new_kernel(tmp_path):
+@pytest.fixture(scope="module")
+def scheme_runs(tmp_path_factory):
+    """Three runs of SCHEME into one fresh offline cache: the first compiles every kernel with the
+    memoised frontend off (taichi_sph/platform/frontend_cache.py), the second, with the memos on,
+    has the first's numbers, the third other numbers. The kernels in the cache after each run,
+    and the summaries. One compilation serves both tests below."""
+    tmp_path = tmp_path_factory.mktemp("compile_once")
     cache = tmp_path / "ticache"
-    first = _poiseuille(tmp_path / "a", cache, "--beta", "zhang", "--c0", "10", "--eta", "3", "--cfl", "0.25")
+    first = _poiseuille(tmp_path / "a", cache, "--beta", "zhang", "--c0", "10", "--eta", "3", "--cfl", "0.25",
+                        env={"TAICHI_SPH_FRONTEND_CACHE": "0"})
     compiled = _kernels(cache)
-    assert len(compiled) >= 10  # Taichi honoured TI_OFFLINE_CACHE_FILE_PATH and cached the scheme
-    second = _poiseuille(tmp_path / "b", cache, "--beta", "zhang", "--c0", "12", "--eta", "1", "--cfl", "0.2")
-    assert _kernels(cache) - compiled == set()  # every kernel of the second run came from the cache
+    memoised = _poiseuille(tmp_path / "b", cache, "--beta", "zhang", "--c0", "10", "--eta", "3", "--cfl", "0.25")
+    after_memoised = _kernels(cache)
+    second = _poiseuille(tmp_path / "c", cache, "--beta", "zhang", "--c0", "12", "--eta", "1", "--cfl", "0.2")
+    return {"first": first, "compiled": compiled, "memoised": memoised, "after_memoised": after_memoised,
+            "second": second, "after_second": _kernels(cache)}
+
+
+def test_the_memoised_frontend_leaves_the_offline_cache_keys_unchanged(scheme_runs):
+    """A scheme compiled without the memos (tests/test_frontend_cache.py), then run with them:
+    every kernel comes from the cache, so the memoised frontend built the very same IR."""
+    r = scheme_runs
+    assert len(r["compiled"]) >= 10  # Taichi honoured TI_OFFLINE_CACHE_FILE_PATH and cached the scheme
+    assert r["after_memoised"] == r["compiled"]
+    assert r["memoised"]["l2_error"] == r["first"]["l2_error"]  # the same run
+
+
+def test_other_c0_eta_and_cfl_compile_no_new_kernel(scheme_runs):
+    r = scheme_runs
+    first, second = r["first"], r["second"]
+    assert len(r["compiled"]) >= 10
+    assert r["after_second"] - r["after_memoised"] == set()  # every kernel of the second run came from the cache
     # ... and ran with its own numbers: a shorter time step (smaller CFL, larger c0), other results
     assert (first["c0"], first["eta"], first["cfl"]) == (10.0, 3.0, 0.25)
     assert (second["c0"], second["eta"], second["cfl"]) == (12.0, 1.0, 0.2)

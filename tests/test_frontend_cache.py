@@ -6,7 +6,6 @@ import textwrap
 import numpy as np
 
 from taichi_sph.platform import frontend_cache
-from test_compile_once import _kernels, _poiseuille
 
 
 def _muscl_solver_with_walls():
@@ -80,15 +79,10 @@ def test_a_function_whose_code_is_swapped_is_read_again():
     assert kernel_impl.getsourcelines(fn) == inspect.getsourcelines(_times_thousand)
 
 
-def test_offline_cache_keys_are_unchanged(tmp_path):
-    """A scheme compiled without the memos, then run with them: every kernel comes from the
-    cache, so the memoised frontend built the very same IR."""
-    cache = tmp_path / "ticache"
-    _poiseuille(tmp_path / "a", cache, env={"TAICHI_SPH_FRONTEND_CACHE": "0"})
-    compiled = _kernels(cache)
-    assert len(compiled) >= 10
-    _poiseuille(tmp_path / "b", cache)
-    assert _kernels(cache) == compiled
+# That the memoised frontend builds the IR of Taichi's own (every kernel of a scheme compiled
+# without the memos comes from the offline cache with them): tests/test_compile_once.py,
+# test_the_memoised_frontend_leaves_the_offline_cache_keys_unchanged, on the compilation that
+# file makes anyway.
 
 
 def test_the_internals_are_those_it_was_written_for():
