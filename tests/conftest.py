@@ -21,6 +21,29 @@ os.environ.setdefault("TI_OFFLINE_CACHE_FILE_PATH", os.path.join(
 os.environ.setdefault("TI_OFFLINE_CACHE_MAX_SIZE_OF_FILES", str(1 << 30))  # bytes: 1 GiB (Taichi reads an int32)
 
 
+# The files that take longest (seconds of one core, kernels compiled afresh, before the suite was
+# sped up: report_smoke 67, golden_poiseuille 54, shifting 52, integrators 36, baseline 33, ...),
+# run first, longest first; the rest follow in their usual order. With `make test` (-n 2 --dist
+# loadfile) each worker takes the next file when it is done, so the two end within a short file
+# of each other: in xdist's own order (files with the most tests first) the one-test report
+# smoke came last and kept one worker busy for a minute while the other idled.
+LONGEST_FIRST = ("test_report_smoke.py", "test_golden_poiseuille.py", "test_shifting.py", "test_integrators.py",
+                 "test_baseline.py", "test_pair_rates.py", "test_docs_commands.py", "test_beta_stats.py",
+                 "test_poiseuille.py", "test_cli.py", "test_warm_runs.py", "test_neighbour_list.py",
+                 "test_interrupt.py", "test_golden_jets.py", "test_neighbours.py", "test_frame.py")
+
+
+def pytest_configure(config):
+    """--dist loadfile hands out the files in the collection's order (not xdist's by test count)."""
+    if getattr(config.option, "dist", None) == "loadfile":
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: a file's tests keep their order
+
+
 @pytest.fixture(scope="session", autouse=True)
 def taichi_cpu_f64():
     """One Taichi runtime for the in-process tests: CPU, f64. Scene runs use subprocesses."""
