@@ -26,9 +26,14 @@ def block(nx, ny, dp=DP):
     return np.column_stack([gx.ravel(), gy.ravel()])
 
 
-def solver_over(x, v=None, shifting="delta-plus", rho=None, period=None):
+_REUSED = {}  # Solver.compile_key -> the solver that solver_over(..., reuse=True) restarts
+
+
+def solver_over(x, v=None, shifting="delta-plus", rho=None, period=None, reuse=False):
     """A solver over fluid particles x (velocities v, default at rest); period: periodic in x over
-    [0, period] (a strip with no side edges)."""
+    [0, period] (a strip with no side edges). reuse: the last solver of this scheme and count
+    restarted (Solver.restart: bitwise a new solver's run, tests/test_warm_runs.py), its kernels
+    compiled once: for a test done with its earlier solver of the kind (a later call changes it)."""
     from taichi_sph.engine.solver import Solver
     n = len(x)
     v = np.zeros((n, 2)) if v is None else np.broadcast_to(v, (n, 2)).copy()
@@ -36,7 +41,15 @@ def solver_over(x, v=None, shifting="delta-plus", rho=None, period=None):
     if period is not None:
         box = dict(domain_lo=(0.0, -0.3), domain_hi=(period, 0.6), periodic_x=True)
     cfg = SolverConfig(dp=DP, c0=C0, rho0=RHO0, shifting=shifting, **box)
-    s = Solver(cfg, x, v, np.full(n, RHO0) if rho is None else rho, np.full(n, FLUID))
+    rho, kind = np.full(n, RHO0) if rho is None else rho, np.full(n, FLUID)
+    key = Solver.compile_key(cfg, kind)
+    s = _REUSED.get(key) if reuse else None
+    if s is None:
+        s = Solver(cfg, x, v, rho, kind)
+        if reuse:
+            _REUSED[key] = s
+    else:
+        s.restart(cfg, x, v, rho, kind)
     s._start_stage(0.0, True)  # bin and list at the current positions, moving nothing
     return s
 
@@ -194,7 +207,7 @@ def test_regular_lattice_moving_or_at_rest_is_left_unchanged():
     ix, iy = [a.ravel() for a in np.meshgrid(np.arange(n), np.arange(n))]
     from_corner = np.maximum(np.minimum(ix, n - 1 - ix), np.minimum(iy, n - 1 - iy))
     for v in ((0.0, 0.0), (3.0, -1.0)):
-        s = solver_over(x, v)
+        s = solver_over(x, v, reuse=True)
         shift_only(s)
         moved = np.linalg.norm(by_id(s, s.particles.x) - x, axis=1) / DP
         if v == (0.0, 0.0):
@@ -260,7 +273,7 @@ def test_shift_is_per_unit_time():
     dt = 2e-4
     moved = {}
     for label, steps in (("one", [dt]), ("halves", [dt / 2, dt / 2]), ("double", [2 * dt])):
-        s = solver_over(x, (2.0, 0.0))
+        s = solver_over(x, (2.0, 0.0), reuse=True)
         for step in steps:
             shift_only(s, dt=step)
         moved[label] = by_id(s, s.particles.x) - x
@@ -312,7 +325,7 @@ def test_a_step_shifts_as_the_shift_alone_would():
         dt = s.time_step()
         s.step(dt)
         stepped = by_id(s, s.particles.x)
-        alone = solver_over(x + dt * v, v)
+        alone = solver_over(x + dt * v, v, reuse=True)
         alone.shifter.shift(dt, float(v @ v))
         shifted = by_id(alone, alone.particles.x)
         moved = np.linalg.norm(shifted - (x + dt * v), axis=1)
@@ -353,7 +366,7 @@ def test_shifting_keeps_velocity_and_moves_density_with_the_field():
     x = x0 + rng.uniform(-0.25, 0.25, x0.shape) * DP
     for slope in (0.0, 2.0):  # [kg/m^3 per dp] along x
         rho = RHO0 + slope * x[:, 0] / DP
-        s = solver_over(x, (2.0, 1.0), rho=rho)
+        s = solver_over(x, (2.0, 1.0), rho=rho, reuse=True)
         s.check()
         v0, x_before = by_id(s, s.particles.v), by_id(s, s.particles.x)
         dt = s.time_step()
