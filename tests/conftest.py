@@ -52,6 +52,21 @@ def taichi_cpu_f64():
     yield
 
 
+@pytest.fixture(scope="module", autouse=True)
+def taichi_afresh_for_each_file(taichi_cpu_f64):
+    """Each test file starts in a fresh Taichi runtime (CPU, f64). The offline cache keys a kernel
+    by the tree of fields it reads, and a process's trees are numbered in the order its solvers
+    were built: without this, a file's kernels had other keys whenever other files had run before
+    it in its worker (xdist hands the files out by timing), and a rerun compiled them again
+    (measured: a scheme built second in a process, its kernels cached from a run where it came
+    first, 2.6 s; after a reset, 0.8 s). A file's module fixtures come after this one."""
+    import taichi as ti
+    from taichi_sph.platform import backend
+    ti.reset()
+    backend.init("cpu", "f64", quiet=True)
+    yield
+
+
 def run_script(*args, timeout=600):
     """Runs a scene or tool script in a fresh interpreter; returns CompletedProcess."""
     import subprocess
