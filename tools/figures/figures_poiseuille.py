@@ -26,7 +26,7 @@ from figures_common import (ETA_COLORS, ETA_MARKERS, FINISHED, beta_key, beta_la
 # ------------------------------------------------------------------ Figs 1 and 3: error profiles
 def error_profiles(rows, root, out_dir, log=True):
     """Horizontal-velocity error over U_max, (u - u_exact)/U_max, of every fluid particle against y,
-    three beta, without (paper Fig 1) and with MUSCL (Fig 3). log: |error| on a log axis."""
+    every beta, without (paper Fig 1) and with MUSCL (Fig 3). log: |error| on a log axis."""
     runs = sorted(poiseuille_runs(tagged(rows, "profiles")), key=sort_key)
     if not runs:
         return None
@@ -170,15 +170,15 @@ def convergence_orders(rows):
 
 
 def convergence(rows, out_dir):
-    """L2 against dp, log-log: three beta without / with MUSCL (paper Figs 4, 5) and zhang with
+    """L2 against dp, log-log: every beta without / with MUSCL (paper Figs 4, 5) and zhang with
     eta = 0.1, 1, 3, 10 without / with MUSCL. Returns (png path or None, convergence_orders table)."""
     series = convergence_series(rows)
     orders = {(o["muscl"], o["beta"], o["eta"]): o for o in convergence_orders(rows)}
     if not series:
         return None, []
     fig, axes = plt.subplots(2, 2, figsize=(12, 9.5))
-    panels = [(axes[0, 0], False, "beta", "three β, without MUSCL (paper Fig 4)"),
-              (axes[0, 1], True, "beta", "three β, with MUSCL (paper Fig 5)"),
+    panels = [(axes[0, 0], False, "beta", "every β, without MUSCL (paper Fig 4)"),
+              (axes[0, 1], True, "beta", "every β, with MUSCL (paper Fig 5)"),
               (axes[1, 0], False, "eta", "zhang η study, without MUSCL"),
               (axes[1, 1], True, "eta", "zhang η study, with MUSCL")]
     data, plotted = [], 0
