@@ -21,9 +21,9 @@ demo: venv
 test: venv
 	$(PY) -m pytest -q -rs -n 2 --dist loadfile  # two workers: Taichi compiles on one core; -rs: why tests were skipped
 
-# Removes the environment and caches; the results in runs/ stay (make clean-runs removes them).
+# Removes the environment and caches (the suite's kernel cache too); the results in runs/ stay (make clean-runs removes them).
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache "$${XDG_CACHE_HOME:-$$HOME/.cache}/taichi_sph/test-kernels"
 
 clean-runs:
 	rm -rf runs
