@@ -148,6 +148,9 @@ def test_beta_scale_scales_the_dissipation():
     by 3e-2 dp); zhang eta 1 scaled by 2 is zhang eta 2, to the bit, where no pair reaches the cap
     (2 (U_l - U_r) < c0 on the paper's jets)."""
     assert np.abs(_jets_final("c0", 3.0, 0.0) - _jets_final("zhang", 0.0, 1.0)).max() < 1e-12 * 0.04
+    # relative's beta (eq. R1) acts in the pair loop: without it the particles end elsewhere (at the
+    # Poiseuille golden's tolerance it is close to no dissipation at all)
+    assert np.abs(_jets_final("relative", 3.0, 1.0) - _jets_final("relative", 3.0, 0.0)).max() > 1e-8 * 0.04
     assert np.array_equal(_jets_final("zhang", 1.0, 2.0), _jets_final("zhang", 2.0, 1.0))
     assert not np.array_equal(_jets_final("zhang", 1.0, 1.0), _jets_final("zhang", 2.0, 1.0))
 

@@ -160,14 +160,19 @@ def test_beta_relative_values():
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_beta_under_a_uniform_velocity(kind):
-    """A uniform velocity W added to both states (a moving frame): every beta but the paper's
-    new is unchanged; new's Ma^2 reads the velocities themselves (docs/scheme.md §3)."""
-    u_l, u_r, dv_t, c0, w = 0.3, 0.7, 0.2, 10.0, 0.5
-    rest, moving = beta(kind, u_l, u_r, c0, 1.0, dv_t), beta(kind, u_l + w, u_r + w, c0, 1.0, dv_t)
-    if kind == "new":
-        assert moving != pytest.approx(rest, rel=1e-3)
-    else:
-        assert moving == pytest.approx(rest, rel=1e-12)  # (u + w) - (u_r + w) rounds
+    """A uniform velocity W added to both states (a moving frame), on a separating and an
+    approaching pair: every beta but the paper's new is unchanged; new's Ma^2 reads the velocities
+    themselves (docs/scheme.md §2). Here relative's dv is built from U_l - U_r, so its invariance
+    in the pair loop is tests/test_frame.py's."""
+    c0, w, dv_t = 10.0, 0.5, 0.2
+    for u_l, u_r in ((0.3, 0.7), (0.7, 0.3)):
+        rest, moving = beta(kind, u_l, u_r, c0, 1.0, dv_t), beta(kind, u_l + w, u_r + w, c0, 1.0, dv_t)
+        if kind == "new" and u_l < u_r:  # new acts on separating pairs only
+            assert moving != pytest.approx(rest, rel=1e-3)
+        else:
+            assert moving == pytest.approx(rest, rel=1e-12)  # (u + w) - (u_r + w) rounds
+        if kind == "zhang" and u_l > u_r:
+            assert rest == pytest.approx(0.4, rel=1e-12)  # eta (U_l - U_r): not a trivial zero
 
 
 def test_beta_dispatch_matches_each_formula():

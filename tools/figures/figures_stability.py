@@ -316,7 +316,7 @@ def run_class(r):
     case = hard_case_of(r)
     if case:
         return case + ("" if shifting_of(r) == "none" else f" +{shifting_of(r)}")
-    if set(groups(r)) <= {"budget", "frame"}:  # the knob and frame studies' runs: not the schemes as run
+    if groups(r) and set(groups(r)) <= {"budget", "frame"}:  # the knob and frame studies' runs: not the schemes as run
         return None
     if r.get("scene") == "poiseuille":
         return "clean: Poiseuille"

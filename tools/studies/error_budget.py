@@ -9,7 +9,8 @@ that add up to its error where the sources do not interact:
   beta          the dissipative part of eq. (2):    the scheme   - the scheme with --beta-scale 0
   viscous       Morris's r^2 + 0.01 h^2:            beta off     - beta off, --viscous-regularisation 1e-6
   time step     the CFL number:                     beta off     - beta off, CFL halved
-  compressibility  the sound speed:                 beta off     - beta off, c0 doubled
+  compressibility  the sound speed:                 beta off     - beta off, c0 doubled (at the same
+                CFL number this halves dt as well: the time-step part, measured alone, is the bound)
   walls, kernel what is left with beta, the regularisation, dt and compressibility all removed
                 (the run with all four knobs), split into the rows within the kernel support 2h of
                 a wall and the interior
