@@ -52,6 +52,10 @@ class SolverConfig:
     # discrete Laplacian by about 1.5 % whatever dp (docs/studies.md, "The Poiseuille error budget")
     viscous_regularisation: float = 0.01
     beta_scale: float = 1.0        # a study's knob: eq. (2)'s beta times this (compile-time; 1: the scheme)
+    # CPU loops on one thread below these particle counts; -1: measured on the CPU at hand
+    # (platform/loop_policy.py). Pinned, a run makes the same choice on every machine
+    cheap_serial_below: int = -1   # the per-particle loops (updates, binning, permutation)
+    pair_serial_below: int = -1    # the pair loops
     extra: dict = field(default_factory=dict)
 
     @property
@@ -97,6 +101,10 @@ class SolverConfig:
             raise ConfigError(f"viscous_regularisation must be a positive number, got {self.viscous_regularisation!r}")
         if not (isinstance(self.beta_scale, (int, float)) and math.isfinite(self.beta_scale) and self.beta_scale >= 0):
             raise ConfigError(f"beta_scale must be a non-negative number, got {self.beta_scale!r}")
+        for name in ("cheap_serial_below", "pair_serial_below"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= -1):
+                raise ConfigError(f"{name} must be a particle count, or -1 (measured), got {value!r}")
         if not (math.isfinite(self.nu) and self.nu >= 0):
             raise ConfigError(f"nu must be non-negative, got {self.nu!r}")
         return self

@@ -17,7 +17,7 @@ from ..physics.free_surface import FreeSurface
 from ..physics.shifting import Shifting
 from .config import SolverConfig
 from ..physics.kernel import SUPPORT_FACTOR
-from ..platform.loop_policy import cheap_loops_serial, pair_loops_serial
+from ..platform import loop_policy
 from .neighbour_list import NeighbourList, default_capacity
 from .neighbours import CellGrid, fitting_reach
 from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
@@ -35,8 +35,10 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.n = len(kind)
         self.n_fluid = int(np.sum(kind == FLUID))
         self.has_walls = bool(np.any(kind == WALL))
-        self.serial_cheap = cheap_loops_serial(self.n)  # compile-time: small runs (loop_policy.py)
-        self.serial_pairs = pair_loops_serial(self.n)
+        # compile-time: small runs' loops on one thread (loop_policy.py; summary.json loop_policy)
+        self.loop_policy = loop_policy.choose(self.n, cfg.cheap_serial_below, cfg.pair_serial_below)
+        self.serial_cheap = self.loop_policy["serial_cheap"]
+        self.serial_pairs = self.loop_policy["serial_pairs"]
         self.free_slip = cfg.wall_slip == "free-slip"  # compile-time: the walls' velocity (boundary.py)
         self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap, normals=self.free_slip)
         self.key = self.compile_key(cfg, kind)

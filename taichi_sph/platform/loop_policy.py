@@ -1,27 +1,72 @@
 """Which loops run on one thread: on a CPU a parallel loop has a fixed cost that small runs feel.
 
-On the 2-core test machine (Taichi 1.7.4, CPU) a top-level parallel loop costs about 90 us
-however few its iterations and whatever the thread count, a serial one about 13 us (a loop of
-10 000 additions: 17 us). A step launches 4-15 loops, so a run of a few hundred particles
-spent most of its 2 ms a step there. On a CPU, loops whose work per particle is small (updates,
-the binning, the permutation) run serially below CHEAP_SERIAL_BELOW particles, the pair loops
-(tens of neighbours each) below PAIR_SERIAL_BELOW. On a GPU nothing is serialised (one GPU
-thread is slow, and Vulkan's serial pair loops came out wrong in Taichi 1.7.4). Compile-time
-switches: the size class is part of the kernels' code, like the field shapes it comes from.
+A top-level parallel loop of Taichi 1.7.4 on a CPU costs some tens of microseconds however few its
+iterations (waking the thread pool), a serial one only the launch; a step launches 4-15 loops, so
+a run of a few hundred particles spends most of its step there. On a CPU, loops whose work per
+particle is small (updates, the binning, the permutation) run serially below one particle count,
+the pair loops (tens of neighbours each) below another:
+  - on one thread, every loop is serial (a parallel loop then only adds the pool's cost: the
+    53k-particle jets 2.5 % and the Poiseuille dp 0.01 6 % faster a step on the AMD EPYC);
+  - else the counts measured on this CPU by tools/bench/loop_cut_offs.py, if it has been run here
+    (loop_calibration.py keeps them per CPU model, thread count, precision and Taichi version);
+  - else DEFAULT, which that tool measured on the 2-core AMD EPYC VM;
+  - SolverConfig.cheap_serial_below / pair_serial_below pin either count (>= 0).
+On a GPU nothing is serialised (one GPU thread is slow, and Vulkan's serial pair loops came out
+wrong in Taichi 1.7.4). Compile-time switches: the size class is part of the kernels' code, like
+the field shapes it comes from.
 """
 import taichi as ti
 
-CHEAP_SERIAL_BELOW = 20_000   # particles: per-particle updates, binning, permutation
-PAIR_SERIAL_BELOW = 1_500     # particles: loops over neighbours
+from . import loop_calibration
+
+# (per-particle loops, pair loops) [particles]: tools/bench/loop_cut_offs.py on the 2-core AMD
+# EPYC VM, f64, 2 threads (docs/performance.md, "Which loops run on one thread")
+DEFAULT = (20_000, 1_500)
+DEFAULT_SOURCE = "measured on a 2-core AMD EPYC (tools/bench/loop_cut_offs.py measures this CPU)"
 
 
 def _on_cpu():
     return ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
 
 
-def cheap_loops_serial(n):
-    return _on_cpu() and n < CHEAP_SERIAL_BELOW
+def cut_offs():
+    """(cheap_below, pair_below, source) for the current ti.init: the particle counts below which
+    the per-particle loops and the pair loops run serially (None: always), and where they come from."""
+    if not _on_cpu():
+        return 0, 0, "gpu: never serial"
+    if loop_calibration.effective_threads() == 1:
+        return None, None, "one thread: always serial"
+    record = loop_calibration.read_record(loop_calibration.machine_key())
+    if record is not None:
+        return record["cheap_serial_below"], record["pair_serial_below"], \
+            f"measured on this CPU {record.get('measured_at', '')}".strip()
+    return (*DEFAULT, DEFAULT_SOURCE)
 
 
-def pair_loops_serial(n):
-    return _on_cpu() and n < PAIR_SERIAL_BELOW
+def _below(n, cut, pinned):
+    if pinned is not None and pinned >= 0:
+        return n < pinned
+    return cut is None or n < cut
+
+
+def cheap_loops_serial(n, pinned=None):
+    """Whether n particles' per-particle loops run on one thread (pinned >= 0: below that count)."""
+    return _on_cpu() and _below(n, cut_offs()[0], pinned)
+
+
+def pair_loops_serial(n, pinned=None):
+    """Whether n particles' pair loops run on one thread (pinned >= 0: below that count)."""
+    return _on_cpu() and _below(n, cut_offs()[1], pinned)
+
+
+def choose(n, cheap_pinned=-1, pair_pinned=-1):
+    """The choice for n particles, as a run's summary.json records it: {'serial_cheap',
+    'serial_pairs', 'cheap_serial_below', 'pair_serial_below' (None: always serial), 'source'}."""
+    cheap, pairs, source = cut_offs()
+    pinned = [p for p in (cheap_pinned, pair_pinned) if p is not None and p >= 0]
+    if pinned and _on_cpu():
+        source = "pinned" if len(pinned) == 2 else f"{source}; one pinned"
+    return {"serial_cheap": cheap_loops_serial(n, cheap_pinned), "serial_pairs": pair_loops_serial(n, pair_pinned),
+            "cheap_serial_below": cheap_pinned if cheap_pinned is not None and cheap_pinned >= 0 else cheap,
+            "pair_serial_below": pair_pinned if pair_pinned is not None and pair_pinned >= 0 else pairs,
+            "source": source}

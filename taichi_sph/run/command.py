@@ -28,6 +28,7 @@ TOOLS = {
     "report": ("studies/report", "the study, its figures and tables in one report"),
     "bench": ("bench/bench", "speed of the kernels and of the scene runs"),
     "compare": ("bench/compare_commit", "scene runs against an earlier commit (a git checkout)"),
+    "cut-offs": ("bench/loop_cut_offs", "where this CPU's parallel loops start to pay (--write keeps it)"),
     "ab": ("bench/ab_steps", "two solvers stepped side by side in one process"),
 }
 ALIASES = {"jet_impact": "jets", "dam_break": "dam-break"}

@@ -91,6 +91,7 @@ def _base_summary(scene, args, cfg, arch, solver):
         "periodic_length": cfg.domain_hi[0] - cfg.domain_lo[0] if cfg.periodic_x else None,  # [m], x periodic
         "hydrostatic_jump": bool(cfg.hydrostatic_jump) and not cfg.muscl,  # as the solver applies it
         "frame_velocity": None if args.frame_velocity is None else list(args.frame_velocity),  # [m/s]
+        "loop_policy": solver.loop_policy,  # which CPU loops ran on one thread, and why (loop_policy.py)
     }
 
 

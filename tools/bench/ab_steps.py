@@ -48,8 +48,8 @@ from taichi_sph.engine.config import ConfigError, SolverConfig  # noqa: E402
 # fields that change the cost of a step, not its length (cfl would: steps of another dt are no
 # comparison); SolverConfig.validate checks the rest
 SETTABLE = {"neighbour_skin": float, "neighbour_capacity": int, "cell_reach": int, "integrator": str,
-            "eta": float, "beta": str, "shifting": str}
-AT_LEAST = {"neighbour_capacity": 0, "cell_reach": 1}
+            "eta": float, "beta": str, "shifting": str, "cheap_serial_below": int, "pair_serial_below": int}
+AT_LEAST = {"neighbour_capacity": 0, "cell_reach": 1, "cheap_serial_below": -1, "pair_serial_below": -1}
 
 
 def overrides(pairs):

@@ -173,6 +173,7 @@ def worker(c):
         counts, is_wall = cnt.to_numpy(), s.particles.kind.to_numpy() != 0
     wall_sum, counts = int(counts[is_wall].sum()), counts[~is_wall]
     r["mean_neighbours"] = float(counts.mean())
+    r["loop_policy"] = getattr(s, "loop_policy", None)  # which loops ran serially (platform/loop_policy.py)
     t0 = time.perf_counter()
     advance(s.time + s.time_step())  # the first step compiles what initialize() did not
     ti.sync()
@@ -384,7 +385,8 @@ def summarize(runs):
             pss = [r["particle_steps_per_s"] for r in ok]
             res.update(particle_steps_per_s=statistics.median(pss), pss_min=min(pss), pss_max=max(pss))
             res["ms_per_step"] = statistics.median(1e3 * r["seconds"] / r["steps"] for r in ok)
-            for f in ("particles", "steps", "mean_neighbours", "pair_passes", "integrator", "c0", "list_builds"):
+            for f in ("particles", "steps", "mean_neighbours", "pair_passes", "integrator", "c0", "list_builds",
+                      "loop_policy"):
                 res[f] = ok[0].get(f)
             for f in ("pairs_per_s", "compile_seconds", "rss_bytes", "field_bytes_per_particle",
                       "output_seconds_per_snapshot", "max_pressure_nondim"):
@@ -423,6 +425,12 @@ def print_table(m, results, fixed=None):
           f"{m['load_average'][0]:.2f}")
     print("particle-steps/s: the timed window of the kernels in the worker; scene run: the median of the scene "
           "script's own summary.json, as a user runs it")
+    policies = {json.dumps({k: p[k] for k in ("cheap_serial_below", "pair_serial_below", "source")})
+                for p in (r.get("loop_policy") for r in results.values()) if p}
+    for p in sorted(policies):
+        p = json.loads(p)
+        print(f"CPU loops on one thread below {p['cheap_serial_below']} particles (per-particle loops), "
+              f"{p['pair_serial_below']} (pair loops): {p['source']} (None: always)")
     head = (f"{'scene':10} {'solver':12} {'dp':>7} {'particles':>9} {'prec':4} {'MUSCL':5} {'steps':>5} "
             f"{'particle-steps/s median [min-max]':34} {'scene run':>9} {'ms/step':>7} {'pairs/s':>8} {'MUSCLx':>6} {'speedup':>7} "
             f"{'compile':>7} {'B/part':>6} {'RSS MB':>6} {'passes':>6}  phases %")

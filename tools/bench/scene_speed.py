@@ -13,24 +13,12 @@ know are left out (supported_flags), so one command line serves the whole histor
 """
 import json
 import os
-import platform
 import re
 import subprocess
 import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tools/
 from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every tools/ group on sys.path
-
-
-def cpu_model():
-    """The CPU model as /proc/cpuinfo names it (platform.processor() elsewhere)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+from taichi_sph.platform.loop_calibration import cpu_model  # noqa: E402,F401 - re-exported for the bench tools
 
 
 def scene_script(root, scene):

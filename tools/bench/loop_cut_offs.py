@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""Where this CPU's parallel loops start to pay: the particle counts below which a run's
+per-particle loops and pair loops are faster on one thread, measured with a scene's own kernels.
+
+    python tools/bench/loop_cut_offs.py                   # measure and print (about two minutes)
+    python tools/bench/loop_cut_offs.py --write           # and keep them: every later run here uses them
+    python tools/bench/loop_cut_offs.py --threads 4 --write
+
+At each size of a ladder (the jets at several dp), tools/bench/ab_steps.py steps the scene in one
+process with one kind of loop parallel (solver A) and serial (solver B), alternating blocks; the
+median of the block ratios is the serial form's speed-up. The cut-off is where it falls below 1
+(taichi_sph/platform/loop_calibration.py crossover(), eq. C1: the step the fewest sizes contradict,
+interpolated in log n). The pair loops are measured with the per-particle loops serial in both
+solvers, the per-particle loops with the pair loops parallel in both (as a run near each cut-off
+has them). --write keeps the result for this CPU model, usable CPUs, thread count, precision and
+Taichi version (~/.cache/taichi_sph/loop-policy/); taichi_sph/platform/loop_policy.py reads it, and
+a run's summary.json names it (loop_policy). On one thread no measurement is needed: every loop
+is serial. The machine is shared: run it when nothing else runs, and read the quartiles.
+Exit: 0; 1 when a comparison failed; 2 for bad input.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tools/
+from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every tools/ group on sys.path
+
+BIG = 10 ** 9  # a pinned count no run reaches: always serial
+# jets particles: 0.05 -> 532, 0.04 -> 832, 0.028 -> 1 700, 0.02 -> 3 300, 0.014 -> 6 816, 0.01 -> 13 400, 0.007 -> 27 300
+PAIR_DPS = (0.05, 0.04, 0.028, 0.02, 0.014)
+CHEAP_DPS = (0.028, 0.02, 0.014, 0.01, 0.007)
+
+
+def compare(dp, loops, a):
+    """(particles, serial's speed-up median, quartiles) of one size: `loops` ('pair' or 'cheap')
+    parallel in solver A, serial in B, the other kind the same in both."""
+    other = {"pair": "cheap_serial_below=%d" % BIG, "cheap": "pair_serial_below=0"}[loops]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "ab.json")
+        cmd = [sys.executable, os.path.join(ROOT, "tools", "bench", "ab_steps.py"), "--scene", a.scene, "--dp", str(dp),
+               "--precision", a.precision, "--blocks", str(a.blocks), "--block-steps", str(a.block_steps),
+               "--warmup", "10", "--json", out,
+               "--a", f"{loops}_serial_below=0", other, "--b", f"{loops}_serial_below={BIG}", other]
+        if a.threads:
+            cmd += ["--threads", str(a.threads)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        if proc.returncode != 0:
+            raise RuntimeError(f"ab_steps dp {dp}: {(proc.stderr.strip().splitlines() or ['failed'])[-1]}")
+        with open(out) as f:
+            r = json.load(f)
+    s = r["speedup_b_over_a"]
+    return r["A"]["particles"], s["block_median"], s["block_quartiles"]
+
+
+def measure(a, say=print):
+    from taichi_sph.platform.loop_calibration import crossover
+    result = {}
+    for loops, dps in (("pair", a.pair_dps), ("cheap", a.cheap_dps)):
+        sizes, speedups, rows = [], [], []
+        for dp in dps:
+            n, s, q = compare(dp, loops, a)
+            sizes.append(n)
+            speedups.append(s)
+            rows.append({"dp": dp, "particles": n, "serial_speedup": s, "quartiles": q})
+            say(f"  {loops} loops, {n:>6} particles (dp {dp:g}): serial over parallel {s:.3f} "
+                f"(quartiles {q[0]:.3f}-{q[1]:.3f})")
+        order = sorted(range(len(sizes)), key=lambda k: sizes[k])
+        sizes = [sizes[k] for k in order]
+        # T_s/T_p = 1/speed-up of the serial form: > 1 where the parallel form is the faster
+        cut = crossover(sizes, [1.0] * len(sizes), [speedups[k] for k in order])
+        if cut is None:  # serial at every size measured: parallel from the largest on
+            cut = sizes[-1]
+        result[f"{loops}_serial_below"] = cut
+        result[f"{loops}_ladder"] = rows
+    return result
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.strip(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--threads", type=int, default=None, help="CPU threads (default: Taichi's, all cores)")
+    ap.add_argument("--precision", choices=("f32", "f64"), default="f64")
+    ap.add_argument("--scene", choices=("jets", "poiseuille"), default="jets")
+    ap.add_argument("--pair-dps", type=float, nargs="+", default=list(PAIR_DPS), help="the pair loops' ladder [m]")
+    ap.add_argument("--cheap-dps", type=float, nargs="+", default=list(CHEAP_DPS),
+                    help="the per-particle loops' ladder [m]")
+    ap.add_argument("--blocks", type=int, default=12)
+    ap.add_argument("--block-steps", type=int, default=10)
+    ap.add_argument("--write", action="store_true", help="keep the result for this machine (loop_policy.py reads it)")
+    a = ap.parse_args(argv)
+    if (a.threads is not None and a.threads < 1) or a.blocks < 1 or a.block_steps < 1 \
+            or min(a.pair_dps + a.cheap_dps) <= 0 or len(a.pair_dps) < 2 or len(a.cheap_dps) < 2:
+        print("error: --threads, --blocks and --block-steps must be positive, each ladder two positive dp at least",
+              file=sys.stderr)
+        return 2
+    import taichi as ti
+    from taichi_sph.platform import backend, loop_calibration
+    extra = {"cpu_max_num_threads": a.threads} if a.threads else {}
+    backend.init("cpu", a.precision, quiet=True, **extra)
+    key = loop_calibration.machine_key()
+    threads = loop_calibration.effective_threads()
+    print(f"CPU: {key['cpu']}, {key['usable_cpus']} usable, {threads} thread(s), {a.precision}, Taichi {key['taichi']}; "
+          f"load average {os.getloadavg()[0]:.2f}")
+    if threads == 1:
+        print("one thread: every loop is serial (nothing to measure)")
+        return 0
+    t0 = time.perf_counter()
+    try:
+        result = measure(a)
+    except RuntimeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    record = {"key": key, "measured_at": time.strftime("%Y-%m-%d"), "scene": a.scene,
+              "command": "tools/bench/loop_cut_offs.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+              **result}
+    print(f"serial below {record['cheap_serial_below']} particles (per-particle loops), "
+          f"{record['pair_serial_below']} (pair loops); {time.perf_counter() - t0:.0f} s")
+    if a.write:
+        print(f"kept in {loop_calibration.write_record(record)}")
+    ti.reset()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
