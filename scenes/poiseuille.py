@@ -17,7 +17,7 @@ if __name__ == "__main__":  # Ctrl-C is answered cleanly from here on, Taichi's 
 import numpy as np  # noqa: E402
 
 from taichi_sph.run import io, simulation  # noqa: E402
-from taichi_sph.engine.config import ConfigError, SolverConfig  # noqa: E402
+from taichi_sph.engine.config import WALL_NOSLIPS, ConfigError, SolverConfig  # noqa: E402
 from taichi_sph.physics.kernel import SUPPORT_FACTOR  # noqa: E402
 from taichi_sph.engine.particles import FLUID, WALL  # noqa: E402
 
@@ -43,6 +43,10 @@ class Poiseuille:
     def add_arguments(self, parser):
         parser.add_argument("--beta-stats", action="store_true",
                             help="write min/max/mean beta over each particle's pairs (beta_profile.csv)")
+        parser.add_argument("--wall-noslip", choices=WALL_NOSLIPS, default="mirror",
+                            help="the no-slip walls' dummy velocity: mirror = the fluid's kernel-weighted average "
+                                 "mirrored (Adami et al. 2012); linear = extrapolated through the no-slip condition "
+                                 "from the fluid's weighted centroid (docs/scheme.md §7)")
 
     def check(self, args):
         ny = self.height / args.dp
@@ -80,11 +84,19 @@ class Poiseuille:
         kind = np.concatenate([np.full(len(fx), FLUID), np.full(len(wx), WALL)])
         rho = np.full(len(x), self.rho0)
         margin = (layers + 0.5) * dp
+        # the walls' unit normals into the fluid and distances behind the wall surfaces y = 0, H
+        # (0 for fluid; SolverConfig.wall_noslip "linear" reads them)
+        n_fluid = len(fx)
+        below = wy < 0.0
+        self.wall_normals = np.zeros_like(x)
+        self.wall_normals[n_fluid:, 1] = np.where(below, 1.0, -1.0)
+        self.wall_distances = np.zeros(len(x))
+        self.wall_distances[n_fluid:] = np.where(below, -wy, wy - self.height)
         cfg = SolverConfig(
             dp=dp, c0=args.c0, rho0=self.rho0, h_factor=args.h_factor, beta=args.beta, eta=args.eta,
             muscl=args.muscl, integrator=getattr(args, 'integrator', 'midpoint'), shifting=getattr(args, 'shifting', 'none'), nu=self.nu, body_force=(8.0 * self.nu * self.u_max / self.height ** 2, 0.0),
             periodic_x=True, cfl=args.cfl, domain_lo=(0.0, -margin), domain_hi=(self.length, self.height + margin),
-            collect_beta_stats=args.beta_stats)
+            collect_beta_stats=args.beta_stats, wall_noslip=getattr(args, "wall_noslip", "mirror"))
         # diagnostics: the acoustic pressure of a velocity disturbance U_max, as rho0 c0 U for the jets
         self.p_ref = self.rho0 * args.c0 * self.u_max
         # the exact steady flow dissipates mu int (du/dy)^2 dA = 16 mu U^2 L / (3 H) per unit depth,

@@ -96,6 +96,7 @@ _PUBLIC = {
     "ConfigError": ("engine.config", "ConfigError"),
     "WALL_BETAS": ("engine.config", "WALL_BETAS"),
     "WALL_SLIPS": ("engine.config", "WALL_SLIPS"),
+    "WALL_NOSLIPS": ("engine.config", "WALL_NOSLIPS"),
     "FLUID": ("physics.kinds", "FLUID"),
     "WALL": ("physics.kinds", "WALL"),
     "SUPPORT_FACTOR": ("physics.kernel", "SUPPORT_FACTOR"),

@@ -12,6 +12,7 @@ INTEGRATOR_ALIASES = {"verlet": "midpoint-split"}
 SHIFTING_FORMS = ("none", "delta-plus")  # shifting.py
 WALL_BETAS = ("scheme", "c0")  # the beta of a fluid-wall pair (pair_physics.py)
 WALL_SLIPS = ("no-slip", "free-slip")  # the walls' dummy velocity (boundary.py)
+WALL_NOSLIPS = ("mirror", "linear")  # how a no-slip wall's dummy velocity is extrapolated (boundary.py)
 MAX_SKIN = 2.0  # [dp] a wider skin only lengthens the lists
 
 
@@ -46,6 +47,10 @@ class SolverConfig:
     collect_beta_stats: bool = False
     shifting: str = "none"         # none | delta-plus: particle shifting after each step (shifting.py)
     wall_slip: str = "no-slip"     # the walls' dummy velocity: no-slip | free-slip (needs the walls' normals)
+    # no-slip walls: mirror = Adami et al. 2012's mirrored average; linear = extrapolated through
+    # the no-slip condition from the fluid's kernel-weighted centroid (needs the walls' normals and
+    # distances to the wall surface; boundary.py, docs/scheme.md §7)
+    wall_noslip: str = "mirror"
     hydrostatic_jump: bool = False  # first order: V*'s pressure jump relative to rho0 g.r_ij (gravity; riemann.py)
     wall_beta: str = "scheme"      # fluid-wall pairs: scheme = the run's beta; c0 = the plain solver's (pair_physics.py)
     # the Morris viscous term's r^2 + eps h^2 (its eps; Morris et al. 1997: 0.01); it weakens the
@@ -81,6 +86,10 @@ class SolverConfig:
             raise ConfigError(f"unknown shifting {self.shifting!r}; choose one of {', '.join(SHIFTING_FORMS)}")
         if self.wall_slip not in WALL_SLIPS:
             raise ConfigError(f"unknown wall_slip {self.wall_slip!r}; choose one of {', '.join(WALL_SLIPS)}")
+        if self.wall_noslip not in WALL_NOSLIPS:
+            raise ConfigError(f"unknown wall_noslip {self.wall_noslip!r}; choose one of {', '.join(WALL_NOSLIPS)}")
+        if self.wall_noslip != "mirror" and self.wall_slip != "no-slip":
+            raise ConfigError(f"wall_noslip {self.wall_noslip!r} is for no-slip walls, not wall_slip {self.wall_slip!r}")
         if self.wall_beta not in WALL_BETAS:
             raise ConfigError(f"unknown wall_beta {self.wall_beta!r}; choose one of {', '.join(WALL_BETAS)}")
         if not (math.isfinite(self.eta) and self.eta >= 0):

@@ -31,7 +31,10 @@ class ParticleKernels(PairPhysics):
         # precision ti.init chose (a module-level type would freeze whatever was current at import)
         vec, mat = ti.types.vector(2, float), ti.types.matrix(2, 2, float)
         self.GradAcc = ti.types.struct(moment=mat, grad_p=vec, grad_v=mat)
-        self.WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=vec, vw=vec)
+        if self.linear_noslip:  # and sum_f r_wf W_wf, for the fluid's centroid (boundary.wall_centroid_gap)
+            self.WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=vec, vw=vec, r_w=vec)
+        else:
+            self.WallAcc = ti.types.struct(w=float, pw=float, rho_r_w=vec, vw=vec)
         self.RateAcc = ti.types.struct(a=vec, d=float)
         self.MomentumAcc = ti.types.struct(a=vec)
         if self.collect_beta:  # each pair's beta, recorded where the forces use it
@@ -91,15 +94,29 @@ class ParticleKernels(PairPhysics):
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             if P.kind[i] == WALL:
-                acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=ti.Vector.zero(float, 2), vw=ti.Vector.zero(float, 2))
-                self.pairs.for_each_listed(i, self._wall_task, acc)
-                p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.prm.g[None], ti.Vector.zero(float, 2))
-                P.p[i] = p_w
-                self.dens[i] = boundary.wall_density(p_w, self.prm.rho0[None], self.prm.c0[None])
-                if ti.static(self.free_slip):  # SolverConfig.wall_slip
-                    self.vel[i] = boundary.wall_velocity_freeslip(acc.vw, acc.w, self.prm.v_wall[None], P.normal[i])
+                zero = ti.Vector.zero(float, 2)
+                if ti.static(self.linear_noslip):
+                    acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=zero, vw=zero, r_w=zero)
+                    self._wall_state(i, acc)
                 else:
-                    self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.prm.v_wall[None])
+                    acc = self.WallAcc(w=0.0, pw=0.0, rho_r_w=zero, vw=zero)
+                    self._wall_state(i, acc)
+
+    @ti.func
+    def _wall_state(self, i, acc: ti.template()):
+        """Wall particle i's pressure, density and velocity from its fluid neighbours' sums."""
+        P = self.particles
+        self.pairs.for_each_listed(i, self._wall_task, acc)
+        p_w = boundary.wall_pressure(acc.pw, acc.rho_r_w, acc.w, self.prm.g[None], ti.Vector.zero(float, 2))
+        P.p[i] = p_w
+        self.dens[i] = boundary.wall_density(p_w, self.prm.rho0[None], self.prm.c0[None])
+        if ti.static(self.free_slip):  # SolverConfig.wall_slip
+            self.vel[i] = boundary.wall_velocity_freeslip(acc.vw, acc.w, self.prm.v_wall[None], P.normal[i])
+        elif ti.static(self.linear_noslip):  # SolverConfig.wall_noslip
+            d_c = boundary.wall_centroid_gap(acc.r_w, acc.w, P.normal[i], P.distance[i])
+            self.vel[i] = boundary.wall_velocity_linear(acc.vw, acc.w, self.prm.v_wall[None], P.distance[i], d_c)
+        else:
+            self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.prm.v_wall[None])
 
     @ti.kernel
     def _gradients(self):

@@ -14,13 +14,18 @@ class Particles:
     `pid` is each particle's original index; the arrays are permuted by cell when binning.
     """
 
-    def __init__(self, n, muscl=False, serial=False, normals=False):
+    def __init__(self, n, muscl=False, serial=False, normals=False, distances=False):
         self.n = int(n)
         # the walls' unit normals into the fluid (free-slip walls, SolverConfig.wall_slip); 0 for fluid
         self.has_normals = bool(normals)
         if self.has_normals:
             self.normal = ti.Vector.field(2, float, self.n)
             self._normal_tmp = ti.Vector.field(2, float, self.n)
+        # each wall particle's distance behind the wall surface (SolverConfig.wall_noslip "linear"); 0 for fluid
+        self.has_distances = bool(distances)
+        if self.has_distances:
+            self.distance = ti.field(float, self.n)
+            self._distance_tmp = ti.field(float, self.n)
         self.serial = bool(serial)  # the permutation's loops on one thread (loop_policy.py)
         self.x = ti.Vector.field(2, float, self.n)
         self.v = ti.Vector.field(2, float, self.n)
@@ -55,7 +60,7 @@ class Particles:
         """The numpy float type of the fields' precision (host copies in and out)."""
         return np.float32 if self.rho.dtype == ti.f32 else np.float64
 
-    def load(self, x, v, rho, kind, normal=None):
+    def load(self, x, v, rho, kind, normal=None, distance=None):
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.n, 2):
             raise ValueError(f"expected {self.n} positions, got {x.shape}")
@@ -67,6 +72,16 @@ class Particles:
             if normal.shape != (self.n, 2):
                 raise ValueError(f"expected {self.n} wall normals, got {normal.shape}")
             self._load_normals(np.ascontiguousarray(normal, dtype=dtype))
+        if self.has_distances:
+            distance = np.asarray(distance, dtype=np.float64)
+            if distance.shape != (self.n,):
+                raise ValueError(f"expected {self.n} wall distances, got {distance.shape}")
+            self._load_distances(np.ascontiguousarray(distance, dtype=dtype))
+
+    @ti.kernel
+    def _load_distances(self, distance: ti.types.ndarray(ndim=1)):
+        for i in range(self.n):
+            self.distance[i] = distance[i]
 
     @ti.kernel
     def _load_normals(self, normal: ti.types.ndarray(ndim=2)):
@@ -134,6 +149,8 @@ class Particles:
             self._acc_tmp[k] = self.acc[o]
             if ti.static(self.has_normals):
                 self._normal_tmp[k] = self.normal[o]
+            if ti.static(self.has_distances):
+                self._distance_tmp[k] = self.distance[o]
         ti.loop_config(serialize=self.serial)
         for k in range(self.n):
             self.x[k] = self._x_tmp[k]
@@ -148,6 +165,8 @@ class Particles:
             self.acc[k] = self._acc_tmp[k]
             if ti.static(self.has_normals):
                 self.normal[k] = self._normal_tmp[k]
+            if ti.static(self.has_distances):
+                self.distance[k] = self._distance_tmp[k]
 
     @ti.kernel
     def permute(self, order: ti.template()):

@@ -26,11 +26,10 @@ from .particles import FLUID, WALL, Particles
 from .run_parameters import CONFIG_FIELDS, RunParameters
 
 class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels): one attribute hook, not two
-    def __init__(self, cfg: SolverConfig, x, v, rho, kind, normal=None):
+    def __init__(self, cfg: SolverConfig, x, v, rho, kind, normal=None, distance=None):
         self.cfg = cfg.validate()
         frontend_cache.enable()  # Taichi's frontend memoised: most of a cached scheme's compiling
         self.collect_beta = bool(cfg.collect_beta_stats)  # compile-time switch of the force loops
-        self._make_accumulators()
         kind = np.asarray(kind, dtype=np.int32)
         self.n = len(kind)
         self.n_fluid = int(np.sum(kind == FLUID))
@@ -38,7 +37,11 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.serial_cheap = cheap_loops_serial(self.n)  # compile-time: small runs (loop_policy.py)
         self.serial_pairs = pair_loops_serial(self.n)
         self.free_slip = cfg.wall_slip == "free-slip"  # compile-time: the walls' velocity (boundary.py)
-        self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap, normals=self.free_slip)
+        # compile-time: no-slip walls extrapolated linearly (boundary.wall_velocity_linear)
+        self.linear_noslip = cfg.wall_noslip == "linear" and not self.free_slip
+        self._make_accumulators()
+        self.particles = Particles(self.n, muscl=cfg.muscl, serial=self.serial_cheap,
+                                   normals=self.free_slip or self.linear_noslip, distances=self.linear_noslip)
         self.key = self.compile_key(cfg, kind)
         # the velocity and density the pair loops read: the stage states of the integrator
         self.vel = self.particles.v_mid
@@ -92,14 +95,19 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
             # 1: the next step's force loops record beta (a float: an i32 0-d field read back garbage on
             # Vulkan f64 with MUSCL, Taichi 1.7.4)
             self.recording_beta = ti.field(float, ())
-        self._start_run(x, v, rho, kind, normal)
+        self._start_run(x, v, rho, kind, normal, distance)
 
-    def _start_run(self, x, v, rho, kind, normal=None):
+    def _start_run(self, x, v, rho, kind, normal=None, distance=None):
         """The initial state and the host's record of a run at t = 0 (initialize() comes next);
-        `normal`: the walls' unit normals into the fluid, n x 2 (free-slip walls only)."""
+        `normal`: the walls' unit normals into the fluid, n x 2 (free-slip walls, and no-slip walls
+        extrapolated linearly); `distance`: each wall particle's distance behind the wall surface, n
+        (SolverConfig.wall_noslip "linear" only)."""
         if self.free_slip and normal is None:
             raise ValueError("free-slip walls (SolverConfig.wall_slip) need the walls' normals (the scene's wall_normals)")
-        self.particles.load(x, v, rho, kind, normal)
+        if self.linear_noslip and (normal is None or distance is None):
+            raise ValueError("linearly extrapolated no-slip walls (SolverConfig.wall_noslip) need the walls' normals "
+                             "and distances (the scene's wall_normals and wall_distances)")
+        self.particles.load(x, v, rho, kind, normal, distance)
         self.pairs.reset_run_statistics()
         self.list_builds = 0
         self._recording = None  # the host's copy of recording_beta[None] (None: to be written)
@@ -131,7 +139,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         kind = np.ascontiguousarray(kind, dtype=np.int32)
         return repr(sorted(d.items())), hashlib.sha1(kind.tobytes()).hexdigest()
 
-    def restart(self, cfg: SolverConfig, x, v, rho, kind, normal=None):
+    def restart(self, cfg: SolverConfig, x, v, rho, kind, normal=None, distance=None):
         """This solver ready for another run of its compile key, with no kernel compiled: the new
         numbers, the new initial state and time 0; initialize() next, as after construction.
         Bitwise the run a new solver would do (tests/test_warm_runs.py)."""
@@ -140,7 +148,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
                              "(Solver.compile_key)")
         self.cfg = cfg.validate()
         self.prm.fill(cfg)
-        self._start_run(x, v, rho, kind, normal)
+        self._start_run(x, v, rho, kind, normal, distance)
 
     # ================================================================ driver
     def _phase(self, name, fn):

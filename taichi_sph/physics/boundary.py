@@ -39,3 +39,34 @@ def wall_velocity_freeslip(sum_vw, sum_w, v_wall, n):
         v_f = sum_vw / sum_w
         v_w = v_f - 2.0 * (v_f - v_wall).dot(n) * n
     return v_w
+
+
+@ti.func
+def wall_centroid_gap(sum_r_w, sum_w, n, d_wall):
+    """d_c = n.(x_c - x_w) - d_w: how far in front of the wall surface the fluid's kernel-weighted
+    centroid x_c = sum_f x_f W_wf / sum_f W_wf lies, as wall particle w sees it; x_c - x_w =
+    -sum_f r_wf W_wf / sum_f W_wf (r_wf = r_w - r_f), n the wall's unit normal into the fluid, d_w
+    the wall particle's distance behind the surface. A wall particle that sees no fluid gets 0."""
+    d_c = 0.0
+    if sum_w > 0.0:
+        d_c = -n.dot(sum_r_w) / sum_w - d_wall
+    return d_c
+
+
+@ti.func
+def wall_velocity_linear(sum_vw, sum_w, v_wall, d_wall, d_c):
+    """No-slip, extrapolated linearly through v = v_wall on the wall surface (Morris, Fox & Zhu
+    1997; Takeda et al. 1994): v_w = v_wall - (d_w / d_c) (v_f - v_wall), v_f = sum_f v_f W_wf /
+    sum_f W_wf, d_w the wall particle's distance behind the surface, d_c the fluid centroid's in
+    front of it (wall_centroid_gap): exact for a velocity linear in the distance to the wall.
+    d_c = d_w is the mirror, wall_velocity_noslip. A wall particle that sees no fluid gets v_wall;
+    one whose fluid centroid is not in front of the surface (d_c <= 0: no line through the wall
+    and the fluid) gets the mirror."""
+    v_w = v_wall
+    if sum_w > 0.0:
+        v_f = sum_vw / sum_w
+        ratio = 1.0
+        if d_c > 0.0:
+            ratio = d_wall / d_c
+        v_w = v_wall - ratio * (v_f - v_wall)
+    return v_w

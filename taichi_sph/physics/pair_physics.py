@@ -161,3 +161,5 @@ class PairPhysics:
             acc.pw += P.p[j] * w
             acc.rho_r_w += self.dens[j] * r_ij * w  # r_wf = r_w - r_f
             acc.vw += self.vel[j] * w
+            if ti.static(self.linear_noslip):  # SolverConfig.wall_noslip: the fluid's centroid
+                acc.r_w += r_ij * w

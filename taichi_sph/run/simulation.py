@@ -17,7 +17,10 @@ A scene object provides:
                                 diagnostics' energy then counts the potential energy -m f.(r - r0)
   potential_datum               r0, where that potential is 0 (optional, default the origin)
   wall_normals                  the walls' unit normals into the fluid, n x 2 (set by build; free-slip
-                                walls, SolverConfig.wall_slip, need them)
+                                walls, SolverConfig.wall_slip, need them; so do no-slip walls
+                                extrapolated linearly, SolverConfig.wall_noslip = "linear")
+  wall_distances                each wall particle's distance behind the wall surface, n (set by
+                                build; SolverConfig.wall_noslip = "linear" needs them)
   output_files                  names of the files the scene writes into the run's folder (optional):
                                 cleared before a run and kept with its outputs like the common ones
 docs/api.md describes each of these and what a run writes.
@@ -86,7 +89,7 @@ def _base_summary(scene, args, cfg, arch, solver):
         "fluid_particles": solver.n_fluid, "t_end": args.t_end,
         "taichi_version": backend.taichi_version(), "taichi_sph_version": __version__,
         "fixed_dt": cfg.fixed_dt or None,  # [s] --dt; None: the adaptive step
-        "wall_slip": cfg.wall_slip, "wall_beta": cfg.wall_beta,
+        "wall_slip": cfg.wall_slip, "wall_noslip": cfg.wall_noslip, "wall_beta": cfg.wall_beta,
         "beta_scale": cfg.beta_scale, "viscous_regularisation": cfg.viscous_regularisation,
         "periodic_length": cfg.domain_hi[0] - cfg.domain_lo[0] if cfg.periodic_x else None,  # [m], x periodic
         "hydrostatic_jump": bool(cfg.hydrostatic_jump) and not cfg.muscl,  # as the solver applies it
@@ -146,8 +149,9 @@ def _run(scene, argv, ctx):
 
     t0 = time.perf_counter()
     normal = getattr(scene, "wall_normals", None)  # free-slip walls (SolverConfig.wall_slip)
-    solver = (session.solver(cfg, x, v, rho, kind, normal) if session is not None
-              else Solver(cfg, x, v, rho, kind, normal))
+    distance = getattr(scene, "wall_distances", None)  # linear no-slip walls (SolverConfig.wall_noslip)
+    solver = (session.solver(cfg, x, v, rho, kind, normal, distance) if session is not None
+              else Solver(cfg, x, v, rho, kind, normal, distance))
     solver.out_dir = args.out
     code, msg = solver.initialize()
     summary = _base_summary(scene, args, cfg, arch, solver)

@@ -48,18 +48,18 @@ class WarmSession:
         self.arch = backend.init(arch, precision, quiet=quiet, **extra)
         self._backend, self._quiet = wanted, quiet
 
-    def solver(self, cfg, x, v, rho, kind, normal=None):
+    def solver(self, cfg, x, v, rho, kind, normal=None, distance=None):
         """A solver for this run: the kept one restarted if it has this run's compile key, else a
         new one in a freshly initialised Taichi."""
         from ..engine.solver import Solver  # after ti.init
         if self.kept is not None and self.kept.key == Solver.compile_key(cfg, kind):
-            self.kept.restart(cfg, x, v, rho, kind, normal)
+            self.kept.restart(cfg, x, v, rho, kind, normal, distance)
             self.restarts += 1
             return self.kept
         if self._built:
             self._init(self._backend, self._quiet)
         self._built = True  # before: a constructor that fails midway leaves fields too
-        self.kept = Solver(cfg, x, v, rho, kind, normal)
+        self.kept = Solver(cfg, x, v, rho, kind, normal, distance)
         return self.kept
 
     def discard(self, solver):
