@@ -19,6 +19,9 @@ sys.path.insert(0, os.path.join(ROOT, "tools"))
 os.environ.setdefault("TI_OFFLINE_CACHE_FILE_PATH", os.path.join(
     os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "taichi_sph", "test-kernels"))
 os.environ.setdefault("TI_OFFLINE_CACHE_MAX_SIZE_OF_FILES", str(1 << 30))  # bytes: 1 GiB (Taichi reads an int32)
+# The loop cut-offs a developer kept for this machine (taichi_sph/platform/loop_calibration.py) do not
+# reach the suite: it runs with the defaults, here and in the scene runs it starts.
+os.environ["TAICHI_SPH_LOOP_POLICY_DIR"] = os.path.join(ROOT, ".pytest_cache", "no-loop-policy")
 
 
 # The files that take longest (seconds of one core, kernels compiled afresh, before the suite was

@@ -104,6 +104,48 @@ def test_knob_runs_pass_their_flags_to_the_scene():
     assert len({study.run_id(B.knob_spec(study_matrix.spec, 0.02, True, 1.0, n)) for n in B.KNOB_RUNS}) == 5
 
 
+def test_linear_wall_runs_pass_their_flags_and_stay_out_of_the_budget(tmp_path):
+    specs = B.budget_specs(study_matrix.spec, (0.02,), muscls=(False,))
+    walls = [s for s in specs if s.get("wall_noslip") == "linear"]
+    assert len(walls) == len(B.WALL_CONFIGS) == 4 and len(specs) == len(B.KNOB_RUNS) + 4
+    rel = next(s for s in walls if s["beta"] == "relative")
+    cmd = study.command(rel, "out", 1)
+    assert cmd[cmd.index("--wall-noslip") + 1] == "linear"
+    assert float(cmd[cmd.index("--viscous-regularisation") + 1]) == B.NO_VISCOUS_REGULARISATION
+    assert "--beta-scale" not in cmd and study.run_id(rel) == "poiseuille_dp0.02_relative_fo_veps1e-06_walls-linear_t1"
+    c0_off = next(s for s in walls if s["beta"] == "c0")
+    assert c0_off["beta_scale"] == 0.0 and len({study.run_id(s) for s in specs}) == len(specs)
+    # a linear-wall run with eps 1e-6 and beta off is not the budget's no_regularisation knob run
+    root = str(tmp_path)
+    _write_profile(os.path.join(root, "w"), 0.02, _profile(lambda k: 5.0))
+    row = dict({k: c0_off.get(k) for k in study.RUN_KEYS}, groups="budget", folder="w", status="completed", c0=10.0)
+    assert B.budget_table([row], root) == []
+
+
+def _wall_row(beta, dp, l2, eta=3.0, beta_scale=None, muscl=False, walls="linear"):
+    return {"scene": "poiseuille", "status": "completed", "wall_noslip": walls, "beta": beta, "eta": eta,
+            "beta_scale": beta_scale, "dp": dp, "muscl": muscl, "l2_error": l2}
+
+
+def test_walls_section_orders_and_claims():
+    dps = (0.02, 0.01, 0.005)
+    rows = [_wall_row("relative", d, 1e-4 * (d / 0.02) ** 2) for d in dps]          # second order exactly
+    rows += [_wall_row("new", d, 5e-4 * (d / 0.02)) for d in dps]                   # first order
+    rows += [_wall_row("zhang", d, 1e-3 * (d / 0.02) ** 2, eta=1.0) for d in dps]
+    rows += [_wall_row("c0", d, 9e-5 * (d / 0.02) ** 1.5, beta_scale=0.0) for d in dps]
+    rows += [_wall_row("relative", 0.01, 1.0, walls=None), _wall_row("zhang", 0.01, 1.0, eta=3.0)]  # not WALL_CONFIGS
+    table = B.walls_table(rows)
+    assert set(table) == {("relative", False), ("new", False), ("zhang η=1", False), ("c0 (β off)", False)}
+    assert [d for d, _ in table[("relative", False)]] == [0.02, 0.01, 0.005]
+    c = B.walls_claims(table)
+    assert c["order"] == pytest.approx(2.0) and c["coarse_dp"] == 0.02 and c["fine_dp"] == 0.005
+    assert c["vs_new_coarse"] == pytest.approx(0.2) and c["vs_zhang1_fine"] == pytest.approx(0.1)
+    text = "\n".join(B.walls_section(rows, md_table))
+    assert "| c0 (β off) | 0.02, 0.01, 0.005 | 9.00e-05, 3.18e-05, 1.13e-05 | 1.50 |" in text
+    assert "relative, first order: order 2.00 (target ≥ 1.8: holds); L2 / new's at dp 0.02: 0.20" in text
+    assert B.walls_section([], md_table) == [] and B.walls_claims({}) is None
+
+
 def test_claims_by_resolution():
     assert crossing_dp([0.04, 0.02, 0.01], [4.0, 2.0, 0.5]) == [pytest.approx(math.exp(
         math.log(0.02) + 0.5 * (math.log(0.01) - math.log(0.02))))]

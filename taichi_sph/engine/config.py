@@ -57,8 +57,9 @@ class SolverConfig:
     # discrete Laplacian by about 1.5 % whatever dp (docs/studies.md, "The Poiseuille error budget")
     viscous_regularisation: float = 0.01
     beta_scale: float = 1.0        # a study's knob: eq. (2)'s beta times this (compile-time; 1: the scheme)
-    # CPU loops on one thread below these particle counts; -1: measured on the CPU at hand
-    # (platform/loop_policy.py). Pinned, a run makes the same choice on every machine
+    # CPU loops on one thread below these particle counts; -1: platform/loop_policy.py's rule (one
+    # thread: always; else the counts kept for this CPU, else the defaults). Pinned, a run makes
+    # the same choice on every machine
     cheap_serial_below: int = -1   # the per-particle loops (updates, binning, permutation)
     pair_serial_below: int = -1    # the pair loops
     extra: dict = field(default_factory=dict)

@@ -132,13 +132,16 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
     def compile_key(cfg, kind):
         """What a solver's fields and compiled kernels depend on: the config less its run-time
         values (run_parameters.CONFIG_FIELDS, but whether there is viscosity at all), and the
-        particle kinds (their count, their order, walls or none). Runs of one key can share a
-        solver (restart; warm.py keeps the last one it built and compares keys)."""
+        particle kinds (their count, their order, walls or none), and which loops run serially
+        (loop_policy.py: a record kept for the machine may change between runs). Runs of one key
+        can share a solver (restart; warm.py keeps the last one it built and compares keys)."""
         d = cfg.as_dict()
         for name in CONFIG_FIELDS:
             d.pop(name)
         d["viscous"] = cfg.nu > 0
         kind = np.ascontiguousarray(kind, dtype=np.int32)
+        policy = loop_policy.choose(len(kind), cfg.cheap_serial_below, cfg.pair_serial_below)
+        d["serial_loops"] = (policy["serial_cheap"], policy["serial_pairs"])
         return repr(sorted(d.items())), hashlib.sha1(kind.tobytes()).hexdigest()
 
     def restart(self, cfg: SolverConfig, x, v, rho, kind, normal=None, distance=None):

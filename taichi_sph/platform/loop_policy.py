@@ -9,7 +9,8 @@ the pair loops (tens of neighbours each) below another:
     53k-particle jets 2.5 % and the Poiseuille dp 0.01 6 % faster a step on the AMD EPYC);
   - else the counts measured on this CPU by tools/bench/loop_cut_offs.py, if it has been run here
     (loop_calibration.py keeps them per CPU model, thread count, precision and Taichi version);
-  - else DEFAULT, which that tool measured on the 2-core AMD EPYC VM;
+  - else DEFAULT: counts measured with the scenes on the 2-core AMD EPYC VM before that tool, kept
+    because the tool's crossings there moved by 2-3 times from one set of runs to the next;
   - SolverConfig.cheap_serial_below / pair_serial_below pin either count (>= 0).
 On a GPU nothing is serialised (one GPU thread is slow, and Vulkan's serial pair loops came out
 wrong in Taichi 1.7.4). Compile-time switches: the size class is part of the kernels' code, like
@@ -19,10 +20,10 @@ import taichi as ti
 
 from . import loop_calibration
 
-# (per-particle loops, pair loops) [particles]: tools/bench/loop_cut_offs.py on the 2-core AMD
-# EPYC VM, f64, 2 threads (docs/performance.md, "Which loops run on one thread")
+# (per-particle loops, pair loops) [particles]: measured with the scenes on the 2-core AMD EPYC VM,
+# f64, 2 threads (docs/performance.md, "Which loops run on one thread")
 DEFAULT = (20_000, 1_500)
-DEFAULT_SOURCE = "measured on a 2-core AMD EPYC (tools/bench/loop_cut_offs.py measures this CPU)"
+DEFAULT_SOURCE = "defaults of a 2-core AMD EPYC (tools/bench/loop_cut_offs.py --write measures this CPU)"
 
 
 def _on_cpu():
@@ -62,11 +63,16 @@ def pair_loops_serial(n, pinned=None):
 def choose(n, cheap_pinned=-1, pair_pinned=-1):
     """The choice for n particles, as a run's summary.json records it: {'serial_cheap',
     'serial_pairs', 'cheap_serial_below', 'pair_serial_below' (None: always serial), 'source'}."""
-    cheap, pairs, source = cut_offs()
-    pinned = [p for p in (cheap_pinned, pair_pinned) if p is not None and p >= 0]
-    if pinned and _on_cpu():
-        source = "pinned" if len(pinned) == 2 else f"{source}; one pinned"
-    return {"serial_cheap": cheap_loops_serial(n, cheap_pinned), "serial_pairs": pair_loops_serial(n, pair_pinned),
-            "cheap_serial_below": cheap_pinned if cheap_pinned is not None and cheap_pinned >= 0 else cheap,
-            "pair_serial_below": pair_pinned if pair_pinned is not None and pair_pinned >= 0 else pairs,
-            "source": source}
+    cheap, pairs, source = cut_offs()  # once: the flags and the counts from the same reading
+    if not _on_cpu():
+        return {"serial_cheap": False, "serial_pairs": False, "cheap_serial_below": 0, "pair_serial_below": 0,
+                "source": source}
+    pins = [p is not None and p >= 0 for p in (cheap_pinned, pair_pinned)]
+    if all(pins):
+        source = "pinned"
+    elif any(pins):
+        source = f"{source}; one pinned"
+    cheap = cheap_pinned if pins[0] else cheap
+    pairs = pair_pinned if pins[1] else pairs
+    return {"serial_cheap": _below(n, cheap, None), "serial_pairs": _below(n, pairs, None),
+            "cheap_serial_below": cheap, "pair_serial_below": pairs, "source": source}

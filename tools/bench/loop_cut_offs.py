@@ -16,7 +16,9 @@ has them). --write keeps the result for this CPU model, usable CPUs, thread coun
 Taichi version (~/.cache/taichi_sph/loop-policy/); taichi_sph/platform/loop_policy.py reads it, and
 a run's summary.json names it (loop_policy). On one thread no measurement is needed: every loop
 is serial. The machine is shared: run it when nothing else runs, and read the quartiles.
-Exit: 0; 1 when a comparison failed; 2 for bad input.
+A crossing outside a ladder is kept as a bound ("at least" the ladder's top + 1, "at most" its
+bottom) and --write refuses it without --force. Exit: 0; 1 when a comparison failed or a result
+was not kept; 2 for bad input.
 """
 import argparse
 import json
@@ -30,9 +32,11 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__)))) 
 from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every tools/ group on sys.path
 
 BIG = 10 ** 9  # a pinned count no run reaches: always serial
-# jets particles: 0.05 -> 532, 0.04 -> 832, 0.028 -> 1 700, 0.02 -> 3 300, 0.014 -> 6 816, 0.01 -> 13 400, 0.007 -> 27 300
-PAIR_DPS = (0.05, 0.04, 0.028, 0.02, 0.014)
-CHEAP_DPS = (0.028, 0.02, 0.014, 0.01, 0.007)
+# the ladders [dp], per scene: (pair loops, per-particle loops). Jets particles: 0.05 -> 520,
+# 0.04 -> 850, 0.028 -> 1 728, 0.02 -> 3 300, 0.014 -> 6 816, 0.01 -> 13 400, 0.007 -> 27 170;
+# Poiseuille: 0.04 -> 330, 0.02 -> 1 160, 0.01 -> 4 320, 0.005 -> 16 640
+LADDERS = {"jets": ((0.05, 0.04, 0.028, 0.02, 0.014), (0.028, 0.02, 0.014, 0.01, 0.007)),
+           "poiseuille": ((0.04, 0.028, 0.02, 0.014, 0.01), (0.02, 0.014, 0.01, 0.007, 0.005))}
 
 
 def compare(dp, loops, a):
@@ -72,9 +76,13 @@ def measure(a, say=print):
         sizes = [sizes[k] for k in order]
         # T_s/T_p = 1/speed-up of the serial form: > 1 where the parallel form is the faster
         cut = crossover(sizes, [1.0] * len(sizes), [speedups[k] for k in order])
-        if cut is None:  # serial at every size measured: parallel from the largest on
-            cut = sizes[-1]
+        bound = None
+        if cut is None:  # serial at every size measured: the crossing lies above the ladder
+            cut, bound = sizes[-1] + 1, "at least"
+        elif cut == sizes[0] and speedups[order[0]] < 1.0:  # parallel at every size: below it
+            bound = "at most"
         result[f"{loops}_serial_below"] = cut
+        result[f"{loops}_bound"] = bound
         result[f"{loops}_ladder"] = rows
     return result
 
@@ -84,13 +92,15 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=None, help="CPU threads (default: Taichi's, all cores)")
     ap.add_argument("--precision", choices=("f32", "f64"), default="f64")
     ap.add_argument("--scene", choices=("jets", "poiseuille"), default="jets")
-    ap.add_argument("--pair-dps", type=float, nargs="+", default=list(PAIR_DPS), help="the pair loops' ladder [m]")
-    ap.add_argument("--cheap-dps", type=float, nargs="+", default=list(CHEAP_DPS),
-                    help="the per-particle loops' ladder [m]")
+    ap.add_argument("--pair-dps", type=float, nargs="+", help="the pair loops' ladder [m] (default: the scene's, LADDERS)")
+    ap.add_argument("--cheap-dps", type=float, nargs="+", help="the per-particle loops' ladder [m] (default: the scene's)")
     ap.add_argument("--blocks", type=int, default=12)
     ap.add_argument("--block-steps", type=int, default=10)
     ap.add_argument("--write", action="store_true", help="keep the result for this machine (loop_policy.py reads it)")
+    ap.add_argument("--force", action="store_true", help="--write even when a crossing lies outside its ladder")
     a = ap.parse_args(argv)
+    a.pair_dps = a.pair_dps or list(LADDERS[a.scene][0])
+    a.cheap_dps = a.cheap_dps or list(LADDERS[a.scene][1])
     if (a.threads is not None and a.threads < 1) or a.blocks < 1 or a.block_steps < 1 \
             or min(a.pair_dps + a.cheap_dps) <= 0 or len(a.pair_dps) < 2 or len(a.cheap_dps) < 2:
         print("error: --threads, --blocks and --block-steps must be positive, each ladder two positive dp at least",
@@ -113,14 +123,27 @@ def main(argv=None):
     except RuntimeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
+    finally:
+        ti.reset()
     record = {"key": key, "measured_at": time.strftime("%Y-%m-%d"), "scene": a.scene,
               "command": "tools/bench/loop_cut_offs.py " + " ".join(argv if argv is not None else sys.argv[1:]),
               **result}
     print(f"serial below {record['cheap_serial_below']} particles (per-particle loops), "
           f"{record['pair_serial_below']} (pair loops); {time.perf_counter() - t0:.0f} s")
+    outside = [f"{k} loops: {record[f'{k}_bound']} {record[f'{k}_serial_below']}" for k in ("cheap", "pair")
+               if record[f"{k}_bound"]]
+    if outside:
+        print(f"warning: a crossing outside its ladder ({'; '.join(outside)}): extend --cheap-dps / --pair-dps",
+              file=sys.stderr)
     if a.write:
-        print(f"kept in {loop_calibration.write_record(record)}")
-    ti.reset()
+        if outside and not a.force:
+            print("error: not kept (--force keeps it anyway)", file=sys.stderr)
+            return 1
+        try:
+            print(f"kept in {loop_calibration.write_record(record)}")
+        except OSError as e:
+            print(f"error: could not keep it: {e}", file=sys.stderr)
+            return 1
     return 0
 
 

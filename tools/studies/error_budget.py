@@ -23,6 +23,13 @@ The numerical viscosity of beta is read from the centre of the channel, where th
 parabola u = 4 U y (H - y)/H^2 and a viscosity nu_num adds du/dt = -8 nu_num U / H^2 over the run:
 nu_num = -(e_beta at the centre) H^2 / (8 t) (the mean of e_beta over |y - H/2| < H/4).
 
+The floor removed: the walls' part comes from Adami's mirrored wall velocity, which puts the no-slip
+wall where the fluid's kernel-weighted centroid seen by a wall particle is, not where the wall is
+(docs/scheme.md §7), and the viscous part from Morris's regularisation, a constant relative error of
+the Laplacian whatever dp. The same configurations run again with both removed, the linearly
+extrapolated walls (--wall-noslip linear) and --viscous-regularisation 1e-6 (WALL_CONFIGS: c0 with
+its dissipation off, zhang eta = 1, new, relative), give each beta's own order (walls_section).
+
 The runs are study specs (group "budget"); tools/studies/report.py runs them with the rest of its
 matrix and writes the budget's tables (report section "Poiseuille error budget").
 """
@@ -46,6 +53,9 @@ KNOB_RUNS = {
     "all_off": {"viscous_regularisation": NO_VISCOUS_REGULARISATION, "cfl_factor": 0.5, "c0_factor": 2.0},
 }
 PARTS = ("beta", "viscous", "time step", "compressibility", "walls", "kernel")
+# the configurations run with the floor removed (linear walls, eps 1e-6): (beta, eta, beta_scale)
+WALL_CONFIGS = (("c0", None, 0.0), ("zhang", 1.0, None), ("new", None, None), ("relative", None, None))
+LINEAR_WALLS = "linear"
 POISEUILLE_CFL, POISEUILLE_C0, H = 0.25, 10.0, 1.0  # the scene's defaults (scenes/poiseuille.py)
 
 
@@ -62,10 +72,18 @@ def knob_spec(spec, dp, muscl, t_end, name):
     return spec("poiseuille", dp, "c0", t_end=t_end, muscl=muscl, beta_scale=0.0, groups=["budget"], **extra)
 
 
+def walls_spec(spec, dp, muscl, t_end, beta, eta, beta_scale):
+    """A WALL_CONFIGS run: linear walls and no viscous regularisation."""
+    return spec("poiseuille", dp, beta, t_end=t_end, muscl=muscl, eta=eta if eta is not None else 3.0,
+                beta_scale=beta_scale, viscous_regularisation=NO_VISCOUS_REGULARISATION, wall_noslip=LINEAR_WALLS,
+                groups=["budget"])
+
+
 def budget_specs(spec, dps, t_end=1.0, muscls=(False, True)):
-    """The knob runs of the budget at every dp (the configurations' own runs are the convergence
-    and eta groups' runs of the matrix)."""
-    return [knob_spec(spec, dp, m, t_end, name) for dp in dps for m in muscls for name in KNOB_RUNS]
+    """The knob runs of the budget and the WALL_CONFIGS runs at every dp (the configurations' own
+    runs are the convergence and eta groups' runs of the matrix)."""
+    return ([knob_spec(spec, dp, m, t_end, name) for dp in dps for m in muscls for name in KNOB_RUNS]
+            + [walls_spec(spec, dp, m, t_end, *c) for dp in dps for m in muscls for c in WALL_CONFIGS])
 
 
 # ------------------------------------------------------------------ profiles
@@ -141,7 +159,8 @@ def _key(r):
 def budget_table(rows, root):
     """One dict per (configuration, MUSCL, dp) whose runs all completed: L2, each part's L2 and
     contribution, their sum, nu_num."""
-    done = [r for r in rows if r.get("scene") == "poiseuille" and r.get("status") == "completed"]
+    done = [r for r in rows if r.get("scene") == "poiseuille" and r.get("status") == "completed"
+            and r.get("wall_noslip") in (None, "", "mirror")]  # the scheme's walls (walls_table: the linear ones)
     knob_rows = {}
     for r in done:
         if "budget" in (r.get("groups") or "").split():
@@ -219,6 +238,64 @@ def budget_section(rows, root, md_table):
                        _g(fitted_order(dps, [b["nu_num"] for b in bs]), "{:.2f}")])
     L.append(md_table(["configuration", "dp [m]", "L2 order", *(f"{p} order" for p in PARTS),
                        "ν_num [m²/s]", "ν_num order"], body))
+    L.append("")
+    return L
+
+
+def walls_table(rows):
+    """{(config name, muscl): [(dp, L2), ...] by dp} of the completed WALL_CONFIGS runs."""
+    out = {}
+    for r in rows:
+        if (r.get("scene") != "poiseuille" or r.get("status") != "completed" or r.get("wall_noslip") != LINEAR_WALLS
+                or r.get("l2_error") in (None, "")):
+            continue
+        eta = float(r["eta"]) if r["beta"] == "zhang" else None
+        scale = float(r["beta_scale"]) if r.get("beta_scale") not in (None, "") else None
+        if (r["beta"], eta, scale) not in WALL_CONFIGS:
+            continue
+        name = r["beta"] + (f" η={eta:g}" if eta is not None else "") + (" (β off)" if scale == 0.0 else "")
+        out.setdefault((name, bool(r["muscl"])), []).append((float(r["dp"]), float(r["l2_error"])))
+    return {k: sorted(v, reverse=True) for k, v in out.items()}
+
+
+def walls_claims(table, muscl=False):
+    """The order target of a coefficient-free beta with the floor removed, for `relative`: its
+    least-squares order, and its L2 against new's at the coarsest dp and zhang eta = 1's at the
+    finest (None where a run is missing)."""
+    rel, new, zh = (dict(table.get((n, muscl), [])) for n in ("relative", "new", "zhang η=1"))
+    if len(rel) < 2:
+        return None
+    dps = sorted(rel, reverse=True)
+    coarse, fine = dps[0], dps[-1]
+    return {"order": fitted_order(dps, [rel[d] for d in dps]), "coarse_dp": coarse, "fine_dp": fine,
+            "vs_new_coarse": rel[coarse] / new[coarse] if coarse in new else None,
+            "vs_zhang1_fine": rel[fine] / zh[fine] if fine in zh else None}
+
+
+def walls_section(rows, md_table):
+    """The report's lines for the runs with the floor removed."""
+    table = walls_table(rows)
+    if not table:
+        return []
+    L = ["### With the floor removed: linear walls, no regularisation", "",
+         "The same β configurations with the no-slip walls extrapolated linearly through the wall "
+         "(`--wall-noslip linear`, docs/scheme.md §7) and `--viscous-regularisation 1e-6`; L2 of (u − u_exact)/U_max "
+         "at t_end and the least-squares order over the dp listed:", ""]
+    body = []
+    for (name, muscl), pts in sorted(table.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        dps = [d for d, _ in pts]
+        body.append([name + (" MUSCL" if muscl else ""), ", ".join(f"{d:g}" for d in dps),
+                     ", ".join(_g(v) for _, v in pts), _g(fitted_order(dps, [v for _, v in pts]), "{:.2f}")])
+    L += [md_table(["configuration", "dp [m]", "L2", "order"], body), ""]
+    for muscl in (False, True):
+        c = walls_claims(table, muscl)
+        if c is None:
+            continue
+        what = "MUSCL" if muscl else "first order"
+        L.append(f"- relative, {what}: order {_g(c['order'], '{:.2f}')} (target ≥ 1.8: "
+                 f"{'holds' if c['order'] >= 1.8 else 'missed'}); L2 / new's at dp {c['coarse_dp']:g}: "
+                 f"{_g(c['vs_new_coarse'], '{:.2f}')}; L2 / zhang η=1's at dp {c['fine_dp']:g}: "
+                 f"{_g(c['vs_zhang1_fine'], '{:.2f}')} (≤ 1: no higher)")
     L.append("")
     return L
 

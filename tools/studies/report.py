@@ -34,7 +34,7 @@ from report_tables import (all_runs_table, claims_by_resolution_table, cost_tabl
                            l2_of, l2_table, main_eta, md_table, metric_cell, orders_table, pareto_table,
                            poiseuille_index, stability_counts, stability_map_table)
 from report_dam_break import dam_break_section  # noqa: E402
-from error_budget import budget_section  # noqa: E402
+from error_budget import budget_section, walls_section  # noqa: E402
 from frame_study import frame_section  # noqa: E402
 
 # the names report.py has always had, whichever module now holds them
@@ -280,6 +280,7 @@ def write_report(rows, root, out_dir, meta=None):
         L.append(et)
         L.append("")
     L += budget_section(rows, root, md_table)
+    L += walls_section(rows, md_table)
     L += frame_section(rows, root, md_table)
     L.append("## Jet impact: pressure at t_end (paper Figs 6 and 7)")
     L.append("")

@@ -34,10 +34,11 @@ from study_matrix import (BETAS, DAM_BREAK_BETAS, DAM_BREAK_SHIFTINGS, HARD_CASE
 FINISHED = ("completed", "unstable")
 INTERRUPTED_CODES = (130, 143)  # a scene run's exit at Ctrl-C, SIGTERM (taichi_sph/run/interrupt.py)
 RUN_KEYS = ("scene", "dp", "t_end", "beta", "eta", "muscl", "integrator", "shifting", "c0", "speed", "offset", "cfl",
-            "beta_scale", "viscous_regularisation", "dt", "frame_velocity", "pictures", "beta_stats", "snapshots")
+            "beta_scale", "viscous_regularisation", "dt", "wall_noslip", "frame_velocity", "pictures", "beta_stats",
+            "snapshots")
 # the error budget's knobs (tools/studies/error_budget.py): spec key -> (scene flag, run-id tag)
 KNOBS = {"beta_scale": ("--beta-scale", "bs"), "viscous_regularisation": ("--viscous-regularisation", "veps"),
-         "dt": ("--dt", "dt")}  # and the frame study's (tools/studies/frame_study.py): --dt, --frame-velocity
+         "dt": ("--dt", "dt"), "wall_noslip": ("--wall-noslip", "walls-")}  # and the frame study's (tools/studies/frame_study.py): --dt, --frame-velocity
 # the stability diagnostics of summary.json's "diagnostics" block, copied into the rows
 DIAGNOSTIC_KEYS = ("verdict", "degraded_at", "verdict_reason", "energy_ratio", "energy_ratio_min",
                    "min_neighbour_distance", "min_neighbour_distance_min", "clumped_fraction",
@@ -67,7 +68,7 @@ def run_id(s):
             parts.append(f"{key}{s[key]:g}")
     for key, (_, tag) in KNOBS.items():
         if s.get(key) is not None:
-            parts.append(f"{tag}{s[key]:g}")
+            parts.append(f"{tag}{s[key]}" if isinstance(s[key], str) else f"{tag}{s[key]:g}")
     if s.get("frame_velocity") is not None:
         parts.append("W{:g},{:g}".format(*s["frame_velocity"]))
     parts.append(f"t{s['t_end']:g}")
@@ -87,7 +88,7 @@ def command(s, out_dir, threads):
             cmd += [f"--{key}", repr(s[key])]
     for key, (flag, _) in KNOBS.items():
         if s.get(key) is not None:
-            cmd += [flag, repr(s[key])]
+            cmd += [flag, s[key] if isinstance(s[key], str) else repr(s[key])]
     if s.get("frame_velocity") is not None:
         cmd += ["--frame-velocity", *(repr(float(w)) for w in s["frame_velocity"])]
     if s.get("integrator") is not None:

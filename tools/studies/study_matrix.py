@@ -12,16 +12,18 @@ from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every
 
 def spec(scene, dp, beta, *, t_end, muscl=False, eta=3.0, c0=None, speed=None, cfl=None,
          pictures=False, beta_stats=False, integrator=None, offset=None, snapshots=None, shifting=None,
-         beta_scale=None, viscous_regularisation=None, dt=None, frame_velocity=None, groups=()):
+         beta_scale=None, viscous_regularisation=None, dt=None, wall_noslip=None, frame_velocity=None, groups=()):
     """One run of the matrix; `groups` tags the studies that use it. integrator/offset None: the
     scene's default; snapshots: that many snapshots (and diagnostics rows) after t = 0; shifting None
     or 'none': the paper's scheme (no --shifting flag, and the run's id as before); beta_scale and
     viscous_regularisation (the error budget's knobs, --beta-scale, --viscous-regularisation) None:
-    the scheme's own; dt a fixed time step [s] (None: adaptive); frame_velocity (WX, WY) [m/s] the
+    the scheme's own; dt a fixed time step [s] (None: adaptive); wall_noslip the walls' no-slip
+    velocity (--wall-noslip; None: the scene's default, Adami's mirror); frame_velocity (WX, WY) [m/s] the
     run in a moving frame (--frame-velocity; tools/studies/frame_study.py)."""
     return {"scene": scene, "dp": dp, "t_end": t_end, "beta": beta, "eta": eta, "muscl": muscl,
             "integrator": integrator, "shifting": None if shifting == "none" else shifting, "c0": c0, "speed": speed, "offset": offset, "cfl": cfl,
             "beta_scale": beta_scale, "viscous_regularisation": viscous_regularisation, "dt": dt,
+            "wall_noslip": wall_noslip,
             "frame_velocity": None if frame_velocity is None else [float(w) for w in frame_velocity],
             "pictures": pictures, "beta_stats": beta_stats, "snapshots": snapshots, "groups": list(groups)}
 
