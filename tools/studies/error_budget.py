@@ -56,6 +56,7 @@ PARTS = ("beta", "viscous", "time step", "compressibility", "walls", "kernel")
 # the configurations run with the floor removed (linear walls, eps 1e-6): (beta, eta, beta_scale)
 WALL_CONFIGS = (("c0", None, 0.0), ("zhang", 1.0, None), ("new", None, None), ("relative", None, None))
 LINEAR_WALLS = "linear"
+TARGET_DPS = (0.02, 0.01, 0.005)  # the resolutions the order target is stated over (the full matrix's)
 POISEUILLE_CFL, POISEUILLE_C0, H = 0.25, 10.0, 1.0  # the scene's defaults (scenes/poiseuille.py)
 
 
@@ -267,7 +268,7 @@ def walls_claims(table, muscl=False):
         return None
     dps = sorted(rel, reverse=True)
     coarse, fine = dps[0], dps[-1]
-    return {"order": fitted_order(dps, [rel[d] for d in dps]), "coarse_dp": coarse, "fine_dp": fine,
+    return {"order": fitted_order(dps, [rel[d] for d in dps]), "dps": dps, "coarse_dp": coarse, "fine_dp": fine,
             "vs_new_coarse": rel[coarse] / new[coarse] if coarse in new else None,
             "vs_zhang1_fine": rel[fine] / zh[fine] if fine in zh else None}
 
@@ -292,8 +293,10 @@ def walls_section(rows, md_table):
         if c is None:
             continue
         what = "MUSCL" if muscl else "first order"
+        verdict = ("holds" if c["order"] >= 1.8 else "missed") if c["dps"] == list(TARGET_DPS) else \
+            "judged over dp 0.02, 0.01, 0.005: --full"
         L.append(f"- relative, {what}: order {_g(c['order'], '{:.2f}')} (target ≥ 1.8: "
-                 f"{'holds' if c['order'] >= 1.8 else 'missed'}); L2 / new's at dp {c['coarse_dp']:g}: "
+                 f"{verdict}); L2 / new's at dp {c['coarse_dp']:g}: "
                  f"{_g(c['vs_new_coarse'], '{:.2f}')}; L2 / zhang η=1's at dp {c['fine_dp']:g}: "
                  f"{_g(c['vs_zhang1_fine'], '{:.2f}')} (≤ 1: no higher)")
     L.append("")
