@@ -92,6 +92,17 @@ MUTATIONS = (
     M("viscous regularisation: the knob ignored", "(r * r + self.viscous_regularisation * self.h * self.h)",
       "(r * r + 0.01 * self.h * self.h)"),
     M("eta factor: solver ignores cfg.eta", "float(cfg.eta)", "3.0"),
+    # linear no-slip walls (boundary.py)
+    M("linear walls: the ratio inverted", "            ratio = d_wall / d_c", "            ratio = d_c / d_wall"),
+    M("linear walls: the mirror's ratio always", "            ratio = d_wall / d_c", "            ratio = 1.0"),
+    M("linear walls: the centroid's side", "d_c = -n.dot(sum_r_w) / sum_w - d_wall", "d_c = n.dot(sum_r_w) / sum_w - d_wall"),
+    M("linear walls: the centroid from the wall particle", "d_c = -n.dot(sum_r_w) / sum_w - d_wall",
+      "d_c = -n.dot(sum_r_w) / sum_w"),
+    # which loops run serially (platform/)
+    M("loop cut-off: the crossing at the upper size", "return int(round(math.exp(n0 + (n1 - n0) * (-q0) / (q1 - q0))))",
+      "return int(round(math.exp(n1)))"),
+    M("loop policy: one thread runs parallel loops", '        return None, None, "one thread: always serial"',
+      '        return 0, 0, "one thread: always serial"'),
     M("beta switch: every run's form is c0's", "self.beta_kind = cfg.beta", 'self.beta_kind = "c0"'),
     M("beta switch: zhang's form selects new", 'elif ti.static(kind == "zhang"):', 'elif ti.static(kind == "new"):'),
     M("force path: U_l, U_r swapped in the beta call",
