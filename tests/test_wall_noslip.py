@@ -21,8 +21,8 @@ def _gap(sx: float, sy: float, sum_w: float, nx: float, ny: float, d_wall: float
 
 @ti.kernel
 def _linear(svx: float, svy: float, sum_w: float, vwx: float, vwy: float, d_wall: float, d_c: float,
-            out: ti.types.ndarray()):
-    v = boundary.wall_velocity_linear(ti.Vector([svx, svy]), sum_w, ti.Vector([vwx, vwy]), d_wall, d_c)
+            min_gap: float, out: ti.types.ndarray()):
+    v = boundary.wall_velocity_linear(ti.Vector([svx, svy]), sum_w, ti.Vector([vwx, vwy]), d_wall, d_c, min_gap)
     out[0] = v[0]
     out[1] = v[1]
 
@@ -34,9 +34,9 @@ def _mirror(svx: float, svy: float, sum_w: float, vwx: float, vwy: float, out: t
     out[1] = v[1]
 
 
-def linear(sum_vw, sum_w, v_wall, d_wall, d_c):
+def linear(sum_vw, sum_w, v_wall, d_wall, d_c, min_gap=0.01):
     out = np.zeros(2)
-    _linear(sum_vw[0], sum_vw[1], sum_w, v_wall[0], v_wall[1], d_wall, d_c, out)
+    _linear(sum_vw[0], sum_vw[1], sum_w, v_wall[0], v_wall[1], d_wall, d_c, min_gap, out)
     return out
 
 
@@ -78,9 +78,13 @@ def test_linear_velocity_reproduces_a_linear_profile():
 def test_linear_velocity_guards():
     # no fluid in reach: the wall's velocity
     np.testing.assert_array_equal(linear((0.0, 0.0), 0.0, (0.4, -0.1), 0.5, 0.0), [0.4, -0.1])
-    # the centroid on or behind the surface (d_c <= 0): the mirror, 2 v_wall - v_f
-    for d_c in (0.0, -0.2):
-        np.testing.assert_allclose(linear((0.6, -0.2), 2.0, (1.0, 0.0), 0.5, d_c), [1.7, 0.1], rtol=1e-14)
+    # the centroid closer than the least gap g, on the surface or behind it: d_c taken as g.
+    # v_f = (0.3, -0.1), d_w/g = 0.5/0.25 = 2: v_w = (1, 0) - 2 ((0.3, -0.1) - (1, 0)) = (2.4, 0.2)
+    for d_c in (0.1, 1e-9, 0.0, -0.2):
+        np.testing.assert_allclose(linear((0.6, -0.2), 2.0, (1.0, 0.0), 0.5, d_c, 0.25), [2.4, 0.2], rtol=1e-14)
+    # at d_c = g and above, g plays no part
+    np.testing.assert_allclose(linear((0.6, -0.2), 2.0, (1.0, 0.0), 0.5, 0.25, 0.25), [2.4, 0.2], rtol=1e-14)
+    np.testing.assert_allclose(linear((0.6, -0.2), 2.0, (1.0, 0.0), 0.5, 0.5, 0.25), [1.7, 0.1], rtol=1e-14)
 
 
 # ------------------------------------------------------------------ in the solver
@@ -112,14 +116,33 @@ def _wall_velocities(solver):
     return d["position"][wall], solver.vel.to_numpy()[wall]
 
 
+def _centroid_gaps(xw, xf, dp, h, period):
+    """d_c of each wall particle by hand: the Wendland C2 weights (1 - q/2)^4 (2 q + 1) of the fluid
+    within 2h, the minimum image in x; the walls' surface is y = 0, the normal +y."""
+    d = xw[:, None, :] - xf[None, :, :]
+    d[..., 0] -= period * np.round(d[..., 0] / period)
+    q = np.linalg.norm(d, axis=2) / h
+    w = np.where(q < 2.0, (1.0 - q / 2.0) ** 4 * (2.0 * q + 1.0), 0.0)
+    yc = (w * xf[None, :, 1]).sum(1) / np.maximum(w.sum(1), 1e-300)
+    return yc, w.sum(1) > 0.0
+
+
 def test_solver_linear_walls_continue_a_shear_flow():
-    """Every wall particle that sees fluid carries v_wall + G y_w to round-off (a wrong sign or a
-    wrong ratio d_w/d_c does not); the layer out of reach keeps v_wall."""
+    """Every wall particle that sees fluid carries v_wall + G y_w to round-off where its fluid
+    centroid is at least dp/2 in front of the wall, and v_wall - G d_w d_c/(dp/2) where it is closer
+    (the least gap); a wrong sign or a wrong ratio d_w/d_c fails. The layer out of reach keeps v_wall."""
     cfg, x, v, rho, kind, normal, distance, v_wall, G = _shear_patch()
     solver = Solver(cfg, x, v, rho, kind, normal, distance)
     xw, vw = _wall_velocities(solver)
-    seen = xw[:, 1] > -3.0 * cfg.dp  # three rows within the support (2h = 4 dp) of the fluid
-    np.testing.assert_allclose(vw[seen], v_wall + np.outer(xw[seen, 1], G), rtol=0, atol=1e-13)
+    d = solver.particles.to_numpy()
+    d_c, seen = _centroid_gaps(xw, d["position"][d["kind"] == FLUID], cfg.dp, cfg.h, 12 * cfg.dp)
+    d_w = -xw[:, 1]
+    expected = v_wall - np.outer(d_w * d_c / np.maximum(d_c, 0.5 * cfg.dp), G)
+    assert seen.sum() >= 3 * 12 and np.sum(seen & (d_c < 0.5 * cfg.dp)) > 0  # both branches are tested
+    np.testing.assert_allclose(vw[seen], expected[seen], rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(vw[~seen], np.tile(v_wall, (np.sum(~seen), 1)))
+    exact = seen & (d_c >= 0.5 * cfg.dp)
+    np.testing.assert_allclose(vw[exact], v_wall + np.outer(xw[exact, 1], G), rtol=0, atol=1e-13)
     # the default mirror, for comparison, is off by O(dp G) on these rows
     mirror_cfg = SolverConfig(**{**cfg.as_dict(), "wall_noslip": "mirror"})
     xm, vm = _wall_velocities(Solver(mirror_cfg, x, v, rho, kind))
@@ -132,6 +155,10 @@ def test_solver_linear_walls_need_normals_and_distances():
     cfg, x, v, rho, kind, normal, distance, _, _ = _shear_patch()
     with pytest.raises(ValueError, match="wall_distances"):
         Solver(cfg, x, v, rho, kind, normal)
+    with pytest.raises(ValueError, match="wall_distances must be finite and >= 0"):
+        Solver(cfg, x, v, rho, kind, normal, -distance)  # signed the wrong way
+    with pytest.raises(ValueError, match="unit vectors"):
+        Solver(cfg, x, v, rho, kind, 2.0 * normal, distance)
 
 
 def test_config_rejects_unknown_or_free_slip_linear():

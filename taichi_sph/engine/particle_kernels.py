@@ -114,7 +114,8 @@ class ParticleKernels(PairPhysics):
             self.vel[i] = boundary.wall_velocity_freeslip(acc.vw, acc.w, self.prm.v_wall[None], P.normal[i])
         elif ti.static(self.linear_noslip):  # SolverConfig.wall_noslip
             d_c = boundary.wall_centroid_gap(acc.r_w, acc.w, P.normal[i], P.distance[i])
-            self.vel[i] = boundary.wall_velocity_linear(acc.vw, acc.w, self.prm.v_wall[None], P.distance[i], d_c)
+            self.vel[i] = boundary.wall_velocity_linear(acc.vw, acc.w, self.prm.v_wall[None], P.distance[i], d_c,
+                                                        0.5 * self.cfg.dp)
         else:
             self.vel[i] = boundary.wall_velocity_noslip(acc.vw, acc.w, self.prm.v_wall[None])
 

@@ -109,6 +109,14 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         if self.linear_noslip and (normal is None or distance is None):
             raise ValueError("linearly extrapolated no-slip walls (SolverConfig.wall_noslip) need the walls' normals "
                              "and distances (the scene's wall_normals and wall_distances)")
+        if self.linear_noslip:  # the geometry the extrapolation trusts (boundary.wall_velocity_linear)
+            wall = np.asarray(kind) == WALL
+            d_w, n_w = np.asarray(distance, dtype=float)[wall], np.asarray(normal, dtype=float)[wall]
+            if not (np.all(np.isfinite(d_w)) and np.all(d_w >= 0.0)):
+                raise ValueError("linear no-slip walls: wall_distances must be finite and >= 0 for the wall "
+                                 "particles (their distance behind the wall surface)")
+            if not np.allclose(np.linalg.norm(n_w, axis=1), 1.0, atol=1e-6):
+                raise ValueError("linear no-slip walls: wall_normals must be unit vectors for the wall particles")
         self.particles.load(x, v, rho, kind, normal, distance)
         self.pairs.reset_run_statistics()
         self.list_builds = 0

@@ -54,19 +54,18 @@ def wall_centroid_gap(sum_r_w, sum_w, n, d_wall):
 
 
 @ti.func
-def wall_velocity_linear(sum_vw, sum_w, v_wall, d_wall, d_c):
+def wall_velocity_linear(sum_vw, sum_w, v_wall, d_wall, d_c, min_gap):
     """No-slip, extrapolated linearly through v = v_wall on the wall surface (Morris, Fox & Zhu
-    1997; Takeda et al. 1994): v_w = v_wall - (d_w / d_c) (v_f - v_wall), v_f = sum_f v_f W_wf /
-    sum_f W_wf, d_w the wall particle's distance behind the surface, d_c the fluid centroid's in
-    front of it (wall_centroid_gap): exact for a velocity linear in the distance to the wall.
-    d_c = d_w is the mirror, wall_velocity_noslip. A wall particle that sees no fluid gets v_wall;
-    one whose fluid centroid is not in front of the surface (d_c <= 0: no line through the wall
-    and the fluid) gets the mirror."""
+    1997; Takeda et al. 1994): v_w = v_wall - (d_w / max(d_c, g)) (v_f - v_wall), v_f = sum_f v_f
+    W_wf / sum_f W_wf, d_w the wall particle's distance behind the surface, d_c the fluid centroid's
+    in front of it (wall_centroid_gap): exact for a velocity linear in the distance to the wall
+    wherever d_c >= g. d_c = d_w is the mirror, wall_velocity_noslip. g = min_gap, half a particle
+    spacing: the fluid next to a wall starts dp/2 in front of it, and a centroid closer than that
+    means particles pressed into that half spacing, whose noise the ratio would amplify without
+    bound as d_c -> 0 (g bounds it by 2 d_w/dp; it covers d_c <= 0 too). A wall particle that sees
+    no fluid gets v_wall."""
     v_w = v_wall
     if sum_w > 0.0:
         v_f = sum_vw / sum_w
-        ratio = 1.0
-        if d_c > 0.0:
-            ratio = d_wall / d_c
-        v_w = v_wall - ratio * (v_f - v_wall)
+        v_w = v_wall - (d_wall / ti.max(d_c, min_gap)) * (v_f - v_wall)
     return v_w

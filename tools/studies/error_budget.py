@@ -153,8 +153,13 @@ def fitted_order(dps, values):
 
 
 # ------------------------------------------------------------------ from the study's rows
+def _flag(v):
+    """A run row's boolean, typed (results.json) or as results.csv writes it ("True"/"False")."""
+    return v.strip().lower() in ("true", "1", "yes") if isinstance(v, str) else bool(v)
+
+
 def _key(r):
-    return (float(r["dp"]), bool(r["muscl"]))
+    return (float(r["dp"]), _flag(r["muscl"]))
 
 
 def budget_table(rows, root):
@@ -190,7 +195,7 @@ def budget_table(rows, root):
             continue
         parts = split_parts(total, knobs["beta_off"], knobs, dp, 2.0 * dp)
         contrib = {p: contribution(e, total) for p, e in parts.items()}
-        out.append({"beta": r["beta"], "eta": eta, "muscl": bool(r["muscl"]), "dp": dp, "l2": l2(total),
+        out.append({"beta": r["beta"], "eta": eta, "muscl": _flag(r["muscl"]), "dp": dp, "l2": l2(total),
                     "l2_reported": float(r["l2_error"]) if r.get("l2_error") is not None else None,
                     "parts_l2": {p: l2(e) for p, e in parts.items()}, "contribution": contrib,
                     "sum": sum(contrib.values()), "nu_num": numerical_viscosity(parts["beta"], dp, t_end)})
@@ -255,7 +260,7 @@ def walls_table(rows):
         if (r["beta"], eta, scale) not in WALL_CONFIGS:
             continue
         name = r["beta"] + (f" η={eta:g}" if eta is not None else "") + (" (β off)" if scale == 0.0 else "")
-        out.setdefault((name, bool(r["muscl"])), []).append((float(r["dp"]), float(r["l2_error"])))
+        out.setdefault((name, _flag(r["muscl"])), []).append((float(r["dp"]), float(r["l2_error"])))
     return {k: sorted(v, reverse=True) for k, v in out.items()}
 
 

@@ -93,8 +93,9 @@ MUTATIONS = (
       "(r * r + 0.01 * self.h * self.h)"),
     M("eta factor: solver ignores cfg.eta", "float(cfg.eta)", "3.0"),
     # linear no-slip walls (boundary.py)
-    M("linear walls: the ratio inverted", "            ratio = d_wall / d_c", "            ratio = d_c / d_wall"),
-    M("linear walls: the mirror's ratio always", "            ratio = d_wall / d_c", "            ratio = 1.0"),
+    M("linear walls: the ratio inverted", "(d_wall / ti.max(d_c, min_gap))", "(ti.max(d_c, min_gap) / d_wall)"),
+    M("linear walls: the mirror's ratio always", "(d_wall / ti.max(d_c, min_gap))", "(1.0)"),
+    M("linear walls: no least gap", "(d_wall / ti.max(d_c, min_gap))", "(d_wall / d_c)"),
     M("linear walls: the centroid's side", "d_c = -n.dot(sum_r_w) / sum_w - d_wall", "d_c = n.dot(sum_r_w) / sum_w - d_wall"),
     M("linear walls: the centroid from the wall particle", "d_c = -n.dot(sum_r_w) / sum_w - d_wall",
       "d_c = -n.dot(sum_r_w) / sum_w"),
