@@ -11,6 +11,18 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(
 _CACHE = {}
 
 
+def reused_solver(cache, cfg, x, v, rho, kind):
+    """A solver for this run: cache's solver of its compile key restarted (no compilation), else a
+    new one kept in cache (tests that run many short cases of a few schemes)."""
+    from taichi_sph.engine.solver import Solver
+    key = Solver.compile_key(cfg.validate(), kind)
+    if key in cache:
+        cache[key].restart(cfg, x, v, rho, kind)
+    else:
+        cache[key] = Solver(cfg, x, v, rho, kind)
+    return cache[key]
+
+
 def _run(scene, t_end, args):
     from taichi_sph.engine.solver import Solver
     cfg, x, v, rho, kind = scene.build(args)

@@ -166,17 +166,12 @@ _SOLVERS = {}  # compile key -> solver: runs of one key restart it (bitwise a ne
 
 def _jets_final(beta, eta, beta_scale):
     from jet_impact import JetImpact
-    from taichi_sph.engine.solver import Solver
+    from scene_runs import reused_solver
     args = types.SimpleNamespace(dp=0.04, speed=1.0, t_end=0.008, c0=20.0, h_factor=2.0, beta=beta, eta=eta,
                                  muscl=False, cfl=0.25, beta_stats=False, integrator="midpoint")
     cfg, x, v, rho, kind = JetImpact().build(args)
     cfg.fixed_dt, cfg.beta_scale = 4e-4, beta_scale
-    key = Solver.compile_key(cfg.validate(), kind)
-    if key in _SOLVERS:
-        s = _SOLVERS[key]
-        s.restart(cfg, x, v, rho, kind)
-    else:
-        s = _SOLVERS[key] = Solver(cfg, x, v, rho, kind)
+    s = reused_solver(_SOLVERS, cfg, x, v, rho, kind)
     s.initialize()
     for _ in range(20):
         s.step(s.time_step())

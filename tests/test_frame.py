@@ -39,7 +39,7 @@ _SOLVERS = {}  # compile key -> solver, restarted for each run of its key (bitwi
 
 def _final(beta, w):
     from jet_impact import JetImpact
-    from taichi_sph.engine.solver import Solver
+    from scene_runs import reused_solver
     args = types.SimpleNamespace(dp=DP, speed=1.0, t_end=STEPS * DT, c0=20.0, h_factor=2.0, beta=beta, eta=3.0,
                                  muscl=False, cfl=0.25, beta_stats=False, integrator="midpoint")
     cfg, x, v, rho, kind = JetImpact().build(args)
@@ -52,12 +52,7 @@ def _final(beta, w):
     if w is not None:
         cfg, v = frame.moving(cfg, v, w, STEPS * DT)
     cfg.domain_lo, cfg.domain_hi = lo, hi
-    key = Solver.compile_key(cfg.validate(), kind)
-    if key in _SOLVERS:
-        s = _SOLVERS[key]
-        s.restart(cfg, x, v, rho, kind)
-    else:
-        s = _SOLVERS[key] = Solver(cfg, x, v, rho, kind)
+    s = reused_solver(_SOLVERS, cfg, x, v, rho, kind)
     s.initialize()
     for _ in range(STEPS):
         s.step(s.time_step())
