@@ -118,10 +118,13 @@ def test_solver_results_do_not_depend_on_the_capacity():
     assert sa["overflows"] == 0 and sb["overflows"] == len(a["id"]) * sb["builds"]
     assert sc["overflowing_particles"] <= sc["overflows"] < sb["overflows"]
     assert 0.1 * len(a["id"]) < sc["overflowing_particles"] < 0.9 * len(a["id"])  # a mix
+    # an overflowing build rebuilds on the classical bound (pair_approach.py), so the lists of the
+    # three runs are rebuilt at other steps: their particles are compared by id
+    ia = np.argsort(a["id"])
     for other in (b, c):
-        np.testing.assert_array_equal(a["id"], other["id"])  # the same binning and permutation
+        io = np.argsort(other["id"])
         for key, scale in (("position", 1.0), ("velocity", 1.0), ("density", 1000.0), ("pressure", 2e4)):
-            np.testing.assert_allclose(a[key], other[key], rtol=0, atol=1e-12 * scale)
+            np.testing.assert_allclose(a[key][ia], other[key][io], rtol=0, atol=1e-12 * scale)
 
 
 OVERFLOWING_RUN = """

@@ -146,21 +146,36 @@ def test_lists_are_reused_and_the_physics_is_that_of_every_step_lists():
 
 
 def test_rebuild_criterion_counts_the_drift_to_the_stage():
-    """Rebuild when max|x - x_built| + dt/2 max|v| passes skin/2 (hand-computed: skin 0.3 dp =
-    3 mm, so 1.5 mm): 1.0 mm + 0.4 mm stays, 1.0 mm + 0.6 mm rebuilds; no skin always rebuilds."""
+    """Rebuild when a pair may have closed in by the skin (hand-computed: skin 0.3 dp = 3 mm):
+    by min(2 max|x - x_built|, the blocks' bound) + dt max|v|. Particles moving apart (bound 2 mm):
+    2.0 + 0.8 mm stays, 2.0 + 1.2 mm rebuilds, 3.2 mm rebuilds; moving together (bound 0.2 mm), 2 mm
+    each stays, until 2 max|d| + dt max|v| passes far_gap (pairs of blocks not adjacent), or the
+    last build overflowed (its grid wants the classical bound); no skin always rebuilds."""
     rng = np.random.default_rng(1)
     x, v = scattered_block(rng, n_side=4, speed=0.0)
     s = make_solver(x, v, skin=0.3)
     s.initialize()
     dt = 1e-4
-    s._displacement2 = 1.0e-3 ** 2
-    s._v_max2 = 8.0 ** 2  # dt/2 |v| = 0.4 mm
+    s._displacement2, s._approach = 1.0e-3 ** 2, 2.0e-3
+    s._v_max2 = 8.0 ** 2  # dt |v| = 0.8 mm
     assert not s._list_needs_rebuild(dt)
-    s._v_max2 = 12.0 ** 2  # 0.6 mm
+    s._v_max2 = 12.0 ** 2  # 1.2 mm
     assert s._list_needs_rebuild(dt)
     s._v_max2 = 0.0
-    s._displacement2 = 1.6e-3 ** 2
+    s._displacement2, s._approach = 1.6e-3 ** 2, 3.2e-3
     assert s._list_needs_rebuild(dt)
+    s._approach = 0.2e-3  # the same displacements, nearly in one piece
+    assert not s._list_needs_rebuild(dt)
+    s._build_overflowed = True
+    assert s._list_needs_rebuild(dt)
+    s._build_overflowed = False
+    far = s.approach.far_gap  # a block, 8 cells of (support + skin)/4 or a little more, less the support
+    support = SUPPORT_FACTOR * s.cfg.h
+    assert 2 * (support + 0.3 * DP) - support <= far < 1.05 * (2 * (support + 0.3 * DP) - support)
+    s._displacement2 = (0.501 * far) ** 2
+    assert s._list_needs_rebuild(dt)
+    s._displacement2 = (0.49 * far) ** 2
+    assert not s._list_needs_rebuild(dt)
     # the symplectic corrector's stage after a rebuild at x^n: dt/2 |v| alone against skin/2
     s._v_max2 = 20.0 ** 2  # 1.0 mm
     assert not s._half_step_needs_rebuild(dt, True)

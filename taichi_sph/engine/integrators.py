@@ -33,8 +33,8 @@ Part. Mech. 9:867-895; JSphCpu::ComputeSymplecticPre and ComputeSymplecticCorr i
 Two rate evaluations and two binnings a step: about twice the midpoint's cost (tools/bench/bench.py).
 
 "bin" above is the binning, the permutation by cell and the neighbour lists when the solver says
-the lists must be rebuilt (`rebuild`, solver.py: every step with no skin, else when a particle
-may have moved more than skin/2 since the last build); otherwise the lists of the last build
+the lists must be rebuilt (`rebuild`, solver.py: every step with no skin, else when a pair
+may have closed in by the skin since the last build, pair_approach.py); otherwise the lists of the last build
 serve: they still hold every pair, and the pair loops run over all their candidates, each
 term zero beyond the support, or (MUSCL) over those within the support, refreshed at the
 stage's positions (neighbour_list.py). Every step's last loop also runs the guard and the time step's reductions

@@ -18,9 +18,9 @@ and `overflows` over the run: the particles that overflowed, summed over every b
 
 Skin (Verlet lists, SolverConfig.neighbour_skin): the list holds the candidates closer than
 support + skin at its build and records every particle's position then (`x_built`). As long as
-no particle has moved more than skin/2 since, every pair closer than the support is among them
-(two particles approach by at most skin), so the solver rebuilds it (with the binning and the
-permutation by cell) only when the displacement it measures each step says so (solver.py).
+no pair has closed in by the skin since, every pair closer than the support is among them, so
+the solver rebuilds it (with the binning and the permutation by cell) only when the bound it
+measures each step says a pair may have (pair_approach.py, solver.py).
 
 Two traversals:
   for_each_listed     the pairs the physics tasks run over, every term of which carries W or
@@ -163,7 +163,7 @@ class NeighbourList:
     def for_each_neighbour(self, i, task: ti.template(), acc: ti.template()):
         """Calls task(i, j, r_ij, r, acc) for the listed pairs closer than the support at the
         current positions, as CellGrid.for_each_neighbour does (the lists must hold them: no
-        particle moved more than skin/2 since the build)."""
+        pair closed in by the skin since the build)."""
         c = self.count[i]
         if c <= self.capacity:
             xi = self.grid.x[i]
@@ -179,11 +179,17 @@ class NeighbourList:
             self.grid.for_each_neighbour(i, task, acc)
 
     @ti.func
-    def displacement2(self, i):
-        """|x_i - x_i at the last build|^2 (minimum image when periodic)."""
+    def displacement(self, i):
+        """x_i - x_i at the last build (minimum image when periodic)."""
         d = self.grid.x[i] - self.x_built[i]
         if ti.static(self.grid.periodic_x):
             d[0] -= self.grid.size[0] * ti.round(d[0] / self.grid.size[0])
+        return d
+
+    @ti.func
+    def displacement2(self, i):
+        """|x_i - x_i at the last build|^2 (minimum image when periodic)."""
+        d = self.displacement(i)
         return d.dot(d)
 
     @ti.kernel

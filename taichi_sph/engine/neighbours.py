@@ -193,7 +193,8 @@ class CellGrid:
         """Calls task(i, j, r_ij, r, acc) for every j != i closer than the support, with
         r_ij = r_i - r_j (minimum image when periodic). Requires the particle data to be
         permuted by the last `bin()`'s order; the particles may have moved up to skin/2 since
-        (the cells are sized for support + skin)."""
+        (the cells are sized for support + skin: the solver keeps to that after a build that
+        left a particle to the grid, solver._lists_hold_pairs)."""
         self._scan(i, self.support, task, acc)
 
     @ti.func

@@ -317,13 +317,19 @@ class ParticleKernels(PairPhysics):
 
     @ti.func
     def _pack_reductions(self):
-        """(status, max |v|^2, max |a|^2, max p, max displacement^2) into `reduction`; a
-        particle the last binning found outside the grid is LEFT_DOMAIN."""
+        """(status, max |v|^2, max |a|^2, max p, max displacement^2, the pairs' approach bound)
+        into `reduction`, the approach from loops of its own
+        (pair_approach.py; top-level here, as every caller is); a particle the last binning found
+        outside the grid is LEFT_DOMAIN."""
+        approach = 0.0
+        if ti.static(self.has_approach):
+            self.approach.loops()
+            approach = self.approach.approach[None]
         if self.status[None] == OK and self.grid.outside[None] > 0:
             self.status[None] = LEFT_DOMAIN
         self.reduction[None] = ti.Vector([ti.cast(self.status[None], float), self.max_speed2[None],
                                           self.max_acc2[None], self.max_pressure[None],
-                                          self.max_displacement2[None]])
+                                          self.max_displacement2[None], approach])
 
     @ti.func
     def _guard_loop(self):

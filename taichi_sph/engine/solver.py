@@ -17,8 +17,9 @@ from ..physics.free_surface import FreeSurface
 from ..physics.shifting import Shifting
 from .config import SolverConfig
 from ..physics.kernel import SUPPORT_FACTOR
-from ..platform import loop_policy
+from ..platform import backend, loop_policy
 from .neighbour_list import NeighbourList, default_capacity
+from .pair_approach import PairApproach
 from .neighbours import CellGrid, fitting_reach
 from .particle_kernels import (DENSITY_OUT_OF_BAND, DT_COLLAPSE, LEFT_DOMAIN, NON_FINITE, OK,  # noqa: F401
                                STATUS_TEXT, ParticleKernels)
@@ -69,6 +70,11 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         # the candidates within the support (neighbour_list.py: measured faster on the jets)
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
                                    serial=self.serial_pairs, refreshed=cfg.muscl)
+        # with a skin: how much closer any pair has come since the build (_lists_hold_pairs)
+        # CPU only: on Vulkan (Taichi 1.7.4, Mesa's lavapipe) the blocks' loops in the step's last
+        # launch gave MUSCL rates other than the CPU's from the first step; GPUs keep 2 max|d|
+        self.has_approach = self.skin > 0.0 and backend.current_arch() == "cpu"
+        self.approach = PairApproach(self.grid, self.pairs, serial=self.serial_cheap) if self.has_approach else None
         # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
         self.prm = RunParameters(cfg)
         # compile-time: the scheme's switches, and h (with dp, through cfg), which set the
@@ -89,8 +95,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.max_acc2 = ti.field(float, ())
         self.max_pressure = ti.field(float, ())
         self.max_displacement2 = ti.field(float, ())
-        # (status, max |v|^2, max |a|^2, max p, max displacement^2) of the last guarded state
-        self.reduction = ti.Vector.field(5, float, ())
+        # (status, max |v|^2, max |a|^2, max p, max displacement^2, pairs' approach) of the last
+        # guarded state
+        self.reduction = ti.Vector.field(6, float, ())
         if self.collect_beta:  # per-particle min/max/sum/count of beta over its pairs, in the forces
             self.beta_stats = ti.Vector.field(4, float, self.n)
             self.beta_stats_tmp = ti.Vector.field(4, float, self.n)  # for the permutation
@@ -122,6 +129,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.list_builds = 0
         self._recording = None  # the host's copy of recording_beta[None] (None: to be written)
         self._status, self._v_max2, self._a_max2, self._p_max, self._displacement2 = OK, 0.0, 0.0, -math.inf, 0.0
+        self._approach = 0.0  # bound on |d_i - d_j| since the lists' build (pair_approach.py)
+        self._overflows = 0  # the lists' overflows over the run, as last read
+        self._build_overflowed = False  # a particle of the last build had more candidates than slots
         self.peak_pressure = -math.inf  # max over fluid particles and all checked steps
         self.peak_time = 0.0
         self.time = 0.0
@@ -182,14 +192,26 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
 
     # ---------------------------------------------------------------- neighbour lists
     def _list_needs_rebuild(self, dt):
-        """Whether the step's pair loops could see a pair the lists lack: each particle is, at
-        the step's stages, at most |x^n - x_built| + dt/2 |v^n| from where the lists were built
-        (x^h = x^n + dt/2 v^n for all three integrators); the lists hold every pair while that
-        stays under skin/2 (both particles of a pair may move towards each other)."""
+        """Whether the step's pair loops could see a pair the lists lack, at the step's stages
+        x^h = x^n + dt/2 v^n (all three integrators), each particle at most dt/2 |v^n| further."""
         if self.list_builds == 0 or self.skin == 0.0:
             return True
-        reach = math.sqrt(max(self._displacement2, 0.0)) + 0.5 * dt * math.sqrt(max(self._v_max2, 0.0))
-        return reach > 0.499 * self.skin  # a margin for the round-off of the positions
+        return not self._lists_hold_pairs(dt * math.sqrt(max(self._v_max2, 0.0)))
+
+    def _lists_hold_pairs(self, drift):
+        """Whether the lists hold every pair within the support once each pair has closed in by
+        `drift` more than its displacements since the build: no pair closed in by the skin.
+        A pair closes in by at most |d_i - d_j| <= min(2 max|d|, the blocks' bound `approach`,
+        pair_approach.py); the blocks' bound holds for pairs of adjacent blocks, those of blocks
+        further apart stay beyond the support while 2 max|d| + drift < far_gap; the grid that
+        serves a particle with more candidates than slots wants the classical 2 max|d| < skin.
+        (0.998: a margin for the round-off of the positions.)"""
+        twice_d = 2.0 * math.sqrt(max(self._displacement2, 0.0))
+        if not self.has_approach:
+            return twice_d + drift <= 0.998 * self.skin
+        closing = min(twice_d, self._approach) if not self._build_overflowed else twice_d
+        return (closing + drift <= 0.998 * self.skin
+                and twice_d + drift <= 0.998 * self.approach.far_gap)
 
     def _half_step_needs_rebuild(self, dt, rebuilt_at_start):
         """Symplectic corrector: lists built at x^n hold the pairs of x^h = x^n + dt/2 v^n while
@@ -201,25 +223,27 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
     def ensure_lists_current(self):
         """Lists that hold every pair at the current positions, for a loop that reads them there
         (free surface, diagnostics at a snapshot): rebuilt (binning and permutation included)
-        if a particle has moved more than skin/2 since their build, else refreshed if they are
+        if a pair may have closed in by the skin since their build, else refreshed if they are
         refreshed lists. With no skin the lists of the step's stage serve as before (they miss
         only what the step's second half-drift moved across the support)."""
         if self.skin > 0.0 and self.list_builds > 0:
-            rebuild = self._displacement2 > (0.499 * self.skin) ** 2
+            rebuild = not self._lists_hold_pairs(0.0)
             if rebuild or self.pairs.refreshed:
                 # the step's own first stage with no drift (the kernels are compiled already): it
                 # sets the stage states to the state and p to its EOS, as a step's end leaves them
                 self._phase("binning", lambda: self.integrator.start(0.0, rebuild, rebuild))
             if rebuild:
                 self.list_builds += 1
-                self._displacement2 = 0.0
+                self._displacement2 = self._approach = 0.0
+                self._note_build_overflows(int(self.pairs.run_overflows[None]))
 
     # ---------------------------------------------------------------- steps
     def _advance_one(self, dt, rebuild=None, record_beta=True):
         # (with shifting on, the step's own last launch shifts the particles: integrators.py)
         self._record_beta_next(record_beta)
+        builds = self.list_builds
         self.integrator.advance_one(dt, self._list_needs_rebuild(dt) if rebuild is None else rebuild)
-        self._read_reductions()
+        self._read_reductions(rebuilt=self.list_builds > builds)
 
     def _record_beta_next(self, record):
         """Whether the next step's force loops record the beta statistics (collect_beta): they
@@ -229,11 +253,19 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
             self.recording_beta[None] = 1.0 if record else 0.0
             self._recording = record
 
-    def _read_reductions(self):
-        """The guard's status and the reductions of the last guarded state: one field read."""
+    def _read_reductions(self, rebuilt=False):
+        """The guard's status and the reductions of the last guarded state: one field read;
+        rebuilt: the lists were built in this step."""
         r = self.reduction[None]
         self._status, self._v_max2, self._a_max2 = int(r[0]), float(r[1]), float(r[2])
-        self._p_max, self._displacement2 = float(r[3]), float(r[4])
+        self._p_max, self._displacement2, self._approach = float(r[3]), float(r[4]), float(r[5])
+        if rebuilt:  # (a field read of its own, at builds only)
+            self._note_build_overflows(int(self.pairs.run_overflows[None]))
+
+    def _note_build_overflows(self, overflows):
+        """Whether the build just made had a particle with more candidates than slots."""
+        self._build_overflowed = overflows > self._overflows
+        self._overflows = overflows
 
     def initialize(self):
         """Binning, pressure and rates at t = 0 (a zero-length step), so that the first
