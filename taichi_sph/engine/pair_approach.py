@@ -22,7 +22,8 @@ lists lived about twice as many steps (tools/bench/ab_steps.py, docs/performance
 The blocks are the grid's cells as the build binned them (the particles are permuted by cell
 then), so a block's particles are a few contiguous index ranges: two loops over the blocks, no
 atomics but one max, the same result on every run and thread count. Walls have d = 0.
-The solver uses it on the CPU only (solver.py: on Vulkan these loops changed the MUSCL rates).
+The solver uses it on the CPU only (solver.py: on Vulkan, allocating these fields changed the
+MUSCL rates).
 """
 import taichi as ti
 

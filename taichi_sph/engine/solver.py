@@ -71,8 +71,9 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.pairs = NeighbourList(self.grid, cfg.neighbour_capacity or default_capacity(support + self.skin, cfg.dp),
                                    serial=self.serial_pairs, refreshed=cfg.muscl)
         # with a skin: how much closer any pair has come since the build (_lists_hold_pairs)
-        # CPU only: on Vulkan (Taichi 1.7.4, Mesa's lavapipe) the blocks' loops in the step's last
-        # launch gave MUSCL rates other than the CPU's from the first step; GPUs keep 2 max|d|
+        # CPU only: on Vulkan (Taichi 1.7.4, Mesa's lavapipe) allocating the blocks' two fields
+        # among the solver's changed the MUSCL rates from the first step, loops or not (a tree of
+        # their own did not, at one more field tree a solver); GPUs keep 2 max|d|
         self.has_approach = self.skin > 0.0 and backend.current_arch() == "cpu"
         self.approach = PairApproach(self.grid, self.pairs, serial=self.serial_cheap) if self.has_approach else None
         # the numbers: run-time values of the kernels (c0, rho0, eta, mass, mu, g, v_wall, ...)
