@@ -104,7 +104,7 @@ def test_statistics_count_the_pairs_within_the_support_only(muscl):
     s = None  # one compilation, restarted for the second pair (Solver.restart: a new solver's state)
     for gap, expected in ((1.05, 0), (0.95, 1)):
         cfg = SolverConfig(dp=0.1, c0=10.0, beta="zhang", domain_lo=(-1.0, -1.0), domain_hi=(1.0, 1.0),
-                           collect_beta_stats=True, muscl=muscl)
+                           collect_beta_stats=True, muscl=muscl, neighbour_skin=0.5)
         support = SUPPORT_FACTOR * cfg.h
         assert cfg.neighbour_skin * cfg.dp > 0.05 * support
         x = np.array([[0.0, 0.0], [gap * support, 0.0]])

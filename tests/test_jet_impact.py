@@ -23,6 +23,9 @@ def test_coarse_peak_pressure_in_band(coarse):
     _, s = coarse
     assert s["stable"] and s["status"] == "completed"
     assert s["particles"] == 2 * 25 * 17
+    # the lists' skin and why: no record reaches the suite (conftest), so the default
+    from taichi_sph.platform import skin_policy
+    assert s["neighbour_skin"] == {"skin": skin_policy.DEFAULT, "source": skin_policy.DEFAULT_SOURCE}
     # acoustic impact: rho0 c0 U behind the shock, with the start-up overshoot of first contact
     assert 1.1 < s["peak_pressure_nondim"] < 1.6, s["peak_pressure_nondim"]
     assert 0.5 < s["max_pressure_nondim"] < 0.8, s["max_pressure_nondim"]

@@ -188,6 +188,6 @@ def test_rebuild_criterion_counts_the_drift_to_the_stage():
 
 def test_skin_is_refused_out_of_range():
     from taichi_sph.engine.config import ConfigError
-    for bad in (-0.1, 3.0, float("nan")):
+    for bad in (-0.1, -2.0, 3.0, float("nan")):  # (-1 alone asks for this CPU's skin)
         with pytest.raises(ConfigError, match="neighbour_skin"):
             SolverConfig(dp=DP, c0=C0, domain_lo=(0, 0), domain_hi=(1, 1), neighbour_skin=bad).validate()

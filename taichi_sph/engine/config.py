@@ -41,7 +41,9 @@ class SolverConfig:
     integrator: str = "midpoint"   # midpoint (one fused pair loop a step) | midpoint-split (two) | symplectic
     cell_reach: int = 4            # neighbour cells are support/cell_reach wide (tools/bench/bench.py)
     neighbour_capacity: int = 0    # list slots a particle; 0: 1.25 pi ((support + skin)/dp)^2, rounded up to 8
-    neighbour_skin: float = 0.5    # [dp] the lists' margin (Verlet lists, tools/bench/bench.py); 0: rebuilt every step
+    # [dp] the lists' margin (Verlet lists); 0: rebuilt every step; -1: this CPU's, measured by
+    # tools/bench/skin_choice.py, else 0.5 (platform/skin_policy.py; summary.json neighbour_skin)
+    neighbour_skin: float = -1.0
     fixed_dt: float = 0.0          # [s] every step this long (0: the adaptive step of Solver.time_step)
     density_band: float = 0.5      # the guard trips when |rho/rho0 - 1| exceeds this
     collect_beta_stats: bool = False
@@ -102,8 +104,9 @@ class SolverConfig:
         if not (isinstance(self.neighbour_capacity, int) and self.neighbour_capacity >= 0):
             raise ConfigError(f"neighbour_capacity must be a non-negative integer, got {self.neighbour_capacity!r}")
         if not (isinstance(self.neighbour_skin, (int, float)) and math.isfinite(self.neighbour_skin)
-                and 0 <= self.neighbour_skin <= MAX_SKIN):
-            raise ConfigError(f"neighbour_skin must be between 0 and {MAX_SKIN} dp, got {self.neighbour_skin!r}")
+                and (0 <= self.neighbour_skin <= MAX_SKIN or self.neighbour_skin == -1)):
+            raise ConfigError(f"neighbour_skin must be between 0 and {MAX_SKIN} dp (or -1: this CPU's), "
+                              f"got {self.neighbour_skin!r}")
         if not (isinstance(self.fixed_dt, (int, float)) and math.isfinite(self.fixed_dt) and self.fixed_dt >= 0):
             raise ConfigError(f"fixed_dt must be a non-negative number of seconds, got {self.fixed_dt!r}")
         if not (isinstance(self.viscous_regularisation, (int, float)) and math.isfinite(self.viscous_regularisation)

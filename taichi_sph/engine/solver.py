@@ -15,9 +15,9 @@ from ..platform import frontend_cache
 from . import integrators
 from ..physics.free_surface import FreeSurface
 from ..physics.shifting import Shifting
-from .config import SolverConfig
+from .config import MAX_SKIN, SolverConfig
 from ..physics.kernel import SUPPORT_FACTOR
-from ..platform import backend, loop_policy
+from ..platform import backend, loop_policy, skin_policy
 from .neighbour_list import NeighbourList, default_capacity
 from .pair_approach import PairApproach
 from .neighbours import CellGrid, fitting_reach
@@ -56,9 +56,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         self.shifter = Shifting(self, self.free_surface) if self.shifting else None
         support = SUPPORT_FACTOR * cfg.h
         self.support = support  # compile-time (pair_physics: the beta statistics' pairs)
-        self.skin = cfg.neighbour_skin * cfg.dp  # [m]; 0: lists rebuilt every step
-        if cfg.periodic_x:  # the minimum image holds a pair once while support + skin <= length/2
-            self.skin = min(self.skin, max(0.0, 0.5 * (cfg.domain_hi[0] - cfg.domain_lo[0]) - support))
+        # compile-time: the skin pinned, or this CPU's (skin_policy.py; summary.json neighbour_skin)
+        self.skin, self.skin_policy = self.lists_skin(cfg)  # [m]; 0: lists rebuilt every step
         # at most ~8 cells a particle: a long jet run's region is large and mostly empty
         reach = fitting_reach(cfg.domain_lo, cfg.domain_hi, support + self.skin, cfg.cell_reach,
                               max(8 * self.n, 100_000))
@@ -148,11 +147,25 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
 
     # ================================================================ another run, same kernels
     @staticmethod
+    def lists_skin(cfg):
+        """(skin [m], {'skin' [dp], 'source'}) of a run of cfg: skin_policy.py's choice, in a periodic
+        scene at most half the period less the support (the minimum image holds a pair once while
+        support + skin <= length/2)."""
+        choice = skin_policy.choose(cfg.muscl, cfg.neighbour_skin, MAX_SKIN, on_cpu=backend.current_arch() == "cpu")
+        skin = choice["skin"] * cfg.dp
+        if cfg.periodic_x:
+            most = max(0.0, 0.5 * (cfg.domain_hi[0] - cfg.domain_lo[0]) - SUPPORT_FACTOR * cfg.h)
+            if most < skin:
+                skin = most
+                choice = {"skin": most / cfg.dp, "source": f"{choice['source']}; at most half the period less the support"}
+        return skin, choice
+
+    @staticmethod
     def compile_key(cfg, kind):
         """What a solver's fields and compiled kernels depend on: the config less its run-time
         values (run_parameters.CONFIG_FIELDS, but whether there is viscosity at all), and the
-        particle kinds (their count, their order, walls or none), and which loops run serially
-        (loop_policy.py: a record kept for the machine may change between runs). Runs of one key
+        particle kinds (their count, their order, walls or none), which loops run serially and
+        the skin (loop_policy.py, skin_policy.py: a record kept for the machine may change between runs). Runs of one key
         can share a solver (restart; warm.py keeps the last one it built and compares keys)."""
         d = cfg.as_dict()
         for name in CONFIG_FIELDS:
@@ -161,6 +174,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         kind = np.ascontiguousarray(kind, dtype=np.int32)
         policy = loop_policy.choose(len(kind), cfg.cheap_serial_below, cfg.pair_serial_below)
         d["serial_loops"] = (policy["serial_cheap"], policy["serial_pairs"])
+        d["neighbour_skin"] = Solver.lists_skin(cfg)[0]  # (a kept record may change between runs too)
         return repr(sorted(d.items())), hashlib.sha1(kind.tobytes()).hexdigest()
 
     def restart(self, cfg: SolverConfig, x, v, rho, kind, normal=None, distance=None):
@@ -171,6 +185,7 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
             raise ValueError("restart needs a run of the same scheme, geometry and particle kinds "
                              "(Solver.compile_key)")
         self.cfg = cfg.validate()
+        self.skin_policy = self.lists_skin(cfg)[1]  # the same skin (the key), perhaps another source
         self.prm.fill(cfg)
         self._start_run(x, v, rho, kind, normal, distance)
 

@@ -97,14 +97,22 @@ def record_path(key):
     return os.path.join(cache_dir(), f"{digest}.json")
 
 
-def read_record(key):
-    """This machine's kept record ({'key', 'cheap_serial_below', 'pair_serial_below', ...}), or None."""
+def read_json(key):
+    """The record kept for key (a dict whose 'key' is key), or None (none, unreadable, another key)."""
     try:
         with open(record_path(key)) as f:
             record = json.load(f)
     except (OSError, ValueError):
         return None
     if not isinstance(record, dict) or record.get("key") != key:
+        return None
+    return record
+
+
+def read_record(key):
+    """This machine's kept record ({'key', 'cheap_serial_below', 'pair_serial_below', ...}), or None."""
+    record = read_json(key)
+    if record is None:
         return None
     if not (_count(record.get("cheap_serial_below")) and _count(record.get("pair_serial_below"))):
         return None

@@ -29,6 +29,7 @@ TOOLS = {
     "bench": ("bench/bench", "speed of the kernels and of the scene runs"),
     "compare": ("bench/compare_commit", "scene runs against an earlier commit (a git checkout)"),
     "cut-offs": ("bench/loop_cut_offs", "where this CPU's parallel loops start to pay (--write keeps it)"),
+    "skin": ("bench/skin_choice", "the lists' skin that runs fastest on this CPU (--write keeps it)"),
     "ab": ("bench/ab_steps", "two solvers stepped side by side in one process"),
 }
 ALIASES = {"jet_impact": "jets", "dam_break": "dam-break"}

@@ -95,6 +95,7 @@ def _base_summary(scene, args, cfg, arch, solver):
         "hydrostatic_jump": bool(cfg.hydrostatic_jump) and not cfg.muscl,  # as the solver applies it
         "frame_velocity": None if args.frame_velocity is None else list(args.frame_velocity),  # [m/s]
         "loop_policy": solver.loop_policy,  # which CPU loops ran on one thread, and why (loop_policy.py)
+        "neighbour_skin": solver.skin_policy,  # the lists' skin [dp] and where it came from (skin_policy.py)
     }
 
 

@@ -21,15 +21,13 @@ bottom) and --write refuses it without --force. Exit: 0; 1 when a comparison fai
 was not kept; 2 for bad input.
 """
 import argparse
-import json
 import os
-import subprocess
 import sys
-import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tools/
 from tool_paths import ROOT  # noqa: E402,F401 - the checkout, the scenes, every tools/ group on sys.path
+from taichi_sph.platform import skin_policy  # noqa: E402
 
 BIG = 10 ** 9  # a pinned count no run reaches: always serial
 # the ladders [dp], per scene: (pair loops, per-particle loops). Jets particles: 0.05 -> 520,
@@ -43,19 +41,17 @@ def compare(dp, loops, a):
     """(particles, serial's speed-up median, quartiles) of one size: `loops` ('pair' or 'cheap')
     parallel in solver A, serial in B, the other kind the same in both."""
     other = {"pair": "cheap_serial_below=%d" % BIG, "cheap": "pair_serial_below=0"}[loops]
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "ab.json")
-        cmd = [sys.executable, os.path.join(ROOT, "tools", "bench", "ab_steps.py"), "--scene", a.scene, "--dp", str(dp),
-               "--precision", a.precision, "--blocks", str(a.blocks), "--block-steps", str(a.block_steps),
-               "--warmup", "10", "--json", out,
-               "--a", f"{loops}_serial_below=0", other, "--b", f"{loops}_serial_below={BIG}", other]
-        if a.threads:
-            cmd += ["--threads", str(a.threads)]
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
-        if proc.returncode != 0:
-            raise RuntimeError(f"ab_steps dp {dp}: {(proc.stderr.strip().splitlines() or ['failed'])[-1]}")
-        with open(out) as f:
-            r = json.load(f)
+    skin = f"neighbour_skin={skin_policy.DEFAULT}"  # pinned: the cut-offs do not follow a kept skin
+    from ab_steps import run_apart
+    argv = ["--scene", a.scene, "--dp", str(dp), "--precision", a.precision, "--blocks", str(a.blocks),
+            "--block-steps", str(a.block_steps), "--warmup", "10",
+            "--a", f"{loops}_serial_below=0", other, skin, "--b", f"{loops}_serial_below={BIG}", other, skin]
+    if a.threads:
+        argv += ["--threads", str(a.threads)]
+    try:
+        r = run_apart(argv)
+    except RuntimeError as e:
+        raise RuntimeError(f"ab_steps dp {dp}: {e}") from None
     s = r["speedup_b_over_a"]
     return r["A"]["particles"], s["block_median"], s["block_quartiles"]
 
