@@ -165,8 +165,8 @@ class Solver(ParticleKernels):  # data-oriented by inheritance (ParticleKernels)
         """What a solver's fields and compiled kernels depend on: the config less its run-time
         values (run_parameters.CONFIG_FIELDS, but whether there is viscosity at all), and the
         particle kinds (their count, their order, walls or none), which loops run serially and
-        the skin (loop_policy.py, skin_policy.py: a record kept for the machine may change between runs). Runs of one key
-        can share a solver (restart; warm.py keeps the last one it built and compares keys)."""
+        the skin (loop_policy.py, skin_policy.py: a record kept for the machine may change between
+        runs). Runs of one key can share a solver (restart; warm.py keeps the last one it built and compares keys)."""
         d = cfg.as_dict()
         for name in CONFIG_FIELDS:
             d.pop(name)

@@ -15,8 +15,9 @@ import math
 
 from . import loop_calibration
 
-# [dp] measured on the jets (53 200 particles, f64, 2 threads) on the 2-core AMD EPYC VM: 0.3 and
-# 0.5 within 3 %, 0.75 8 % slower (docs/performance.md, "The lists' skin")
+# [dp] measured on the jets (53 200 particles, f64, 2 threads) on the 2-core AMD EPYC VM: first order
+# as fast from 0.25 to 0.7 within the VM's noise (0.75 8 % slower), MUSCL from 0.3 to 0.7
+# (docs/performance.md, "The lists' skin")
 DEFAULT = 0.5
 DEFAULT_SOURCE = "default of a 2-core AMD EPYC (tools/bench/skin_choice.py --write measures this CPU)"
 SCHEMES = ("first_order", "muscl")
